@@ -1,0 +1,114 @@
+// The validated scenario as plain C++ structs: what the loader hands to sim, control and netem.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "teleop/control/controller_io.hpp"
+#include "teleop/control/params.hpp"
+#include "teleop/netem/delay_model.hpp"
+
+namespace teleop::config {
+
+/// offset + amplitude sin(omega t + phase).
+struct Sinusoid {
+  double amplitude = 0.0, omega_rad_s = 0.0, phase_rad = 0.0, offset = 0.0;
+  double at(double t) const noexcept { return offset + amplitude * std::sin(omega_rad_s * t + phase_rad); }
+};
+
+struct ArmConfig {
+  std::vector<double> mass_kg, length_m;
+  double gravity_mps2 = 9.81;
+};
+
+using control::ControllerKind;
+enum class ChannelSemantics { kPaper, kPacket };
+enum class IntegratorKind { kRk4, kSemiImplicitEuler };
+
+struct SideConfig {
+  ArmConfig plant, nominal;
+  std::vector<double> q0_rad, dq0_rad_s;
+  std::vector<Sinusoid> disturbance_nm;  ///< one per joint, or empty
+  control::AftcParams aftc;
+  control::FtcParams ftc;
+};
+
+/// A joint torque window; `window_time` = the sinusoids see t - t_start_s.
+struct TorqueWindow {
+  double t_start_s = 0.0, t_end_s = 0.0;
+  bool window_time = true;
+  std::vector<Sinusoid> torque_nm;
+  bool contains(double t) const noexcept { return t >= t_start_s && t <= t_end_s; }
+  double local_time(double t) const noexcept { return window_time ? t - t_start_s : t; }
+};
+
+struct ImpedanceWindow {
+  double t_start_s = 0.0, t_end_s = 0.0;
+  double stiffness_nm_rad = 20.0, damping_nms_rad = 2.0;
+  bool window_time = true;
+  std::vector<Sinusoid> reference_rad;
+  bool contains(double t) const noexcept { return t >= t_start_s && t <= t_end_s; }
+  double local_time(double t) const noexcept { return window_time ? t - t_start_s : t; }
+};
+
+struct OperatorConfig {
+  std::vector<TorqueWindow> torque;
+  std::vector<ImpedanceWindow> impedance;
+};
+
+struct PassiveContactConfig {
+  double t_start_s = 0.0, t_end_s = 0.0;
+  double mass_kg = 0.5, damping_ns_m = 5.0, stiffness_n_m = 50.0;
+  bool contains(double t) const noexcept { return t >= t_start_s && t <= t_end_s; }
+};
+
+struct EnvironmentConfig {
+  std::vector<PassiveContactConfig> passive;
+  std::vector<TorqueWindow> torque;
+};
+
+struct NetworkConfig {
+  netem::DelayModelConfig forward = netem::DelayModelConfig::paper_forward();   ///< dT_m
+  netem::DelayModelConfig backward = netem::DelayModelConfig::paper_backward(); ///< dT_s
+  ChannelSemantics channel = ChannelSemantics::kPaper;
+  bool shared_noise = false;  ///< both directions use the forward seed
+};
+
+struct SimulationConfig {
+  double duration_s = 30.0, step_s = 0.001, log_period_s = 0.01;
+  IntegratorKind integrator = IntegratorKind::kRk4;
+};
+
+struct MetricsConfig {
+  double late_from_s = 10.0, settle_tol_rad = 0.02, bound_limit = 1e6;
+};
+
+struct Scenario {
+  std::string name;
+  int dof = 2;
+  ControllerKind controller = ControllerKind::kAftc;
+  SimulationConfig simulation;
+  SideConfig master, slave;
+  OperatorConfig op;
+  EnvironmentConfig environment;
+  NetworkConfig network;
+  MetricsConfig metrics;
+  std::string source_path;  ///< the file it came from
+  std::string text;         ///< the file's text, canonical form (goes into recordings)
+};
+
+const char* to_string(ControllerKind kind) noexcept;
+/// "aftc" or "ftc" -> kind; false on anything else.
+bool parse_controller(const std::string& text, ControllerKind& kind) noexcept;
+
+/// Reads and validates a scenario file (Protobuf text format, scenario.proto). Throws ConfigError
+/// with one line per problem (syntax errors with line:column, unknown fields, every violated
+/// range with its field path) when anything is wrong.
+Scenario load_scenario(const std::string& path);
+
+/// Same, from text; `source` names it in error lines.
+Scenario parse_scenario(const std::string& text, const std::string& source);
+
+}  // namespace teleop::config

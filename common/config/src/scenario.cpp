@@ -1,0 +1,331 @@
+// Scenario loader: Protobuf text format -> validated plain structs, every problem reported at once.
+#include "teleop/config/scenario.hpp"
+
+#include <fstream>
+#include <sstream>
+
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
+#include "scenario.pb.h"
+
+namespace teleop::config {
+namespace {
+
+namespace gp = google::protobuf;
+
+class Collector : public gp::io::ErrorCollector {
+ public:
+  explicit Collector(Problems& problems) : problems_(problems) {}
+  void AddError(int line, gp::io::ColumnNumber column, const std::string& message) override {
+    problems_.add("line " + std::to_string(line + 1) + ":" + std::to_string(column + 1), "",
+                  message);
+  }
+  void AddWarning(int line, gp::io::ColumnNumber column, const std::string& message) override {
+    AddError(line, column, message);
+  }
+
+ private:
+  Problems& problems_;
+};
+
+std::string count_text(int have, int want) {
+  return "has " + std::to_string(have) + " values, expected " + std::to_string(want) +
+         " (one per joint, dof = " + std::to_string(want) + ")";
+}
+
+void require_size(Problems& pr, const std::string& path, int have, int want, bool may_be_empty) {
+  if (have == want || (may_be_empty && have == 0)) return;
+  pr.add(path, "", count_text(have, want) + (may_be_empty ? " or none" : ""));
+}
+
+void require_finite(Problems& pr, const std::string& path, double v) {
+  if (!std::isfinite(v)) pr.add(path, v, "must be finite");
+}
+
+Sinusoid to_sinusoid(const pb::Sinusoid& s, Problems& pr, const std::string& path) {
+  require_finite(pr, path + ".amplitude", s.amplitude());
+  require_finite(pr, path + ".omega_rad_s", s.omega_rad_s());
+  require_finite(pr, path + ".phase_rad", s.phase_rad());
+  require_finite(pr, path + ".offset", s.offset());
+  return {s.amplitude(), s.omega_rad_s(), s.phase_rad(), s.offset()};
+}
+
+std::vector<Sinusoid> to_sinusoids(const gp::RepeatedPtrField<pb::Sinusoid>& list, Problems& pr,
+                                   const std::string& path) {
+  std::vector<Sinusoid> out;
+  for (int k = 0; k < list.size(); ++k) {
+    out.push_back(to_sinusoid(list[k], pr, path + "[" + std::to_string(k) + "]"));
+  }
+  return out;
+}
+
+ArmConfig to_arm(const pb::Arm& a, int dof, Problems& pr, const std::string& path, bool present) {
+  ArmConfig arm;
+  if (!present) {
+    pr.add(path, "", "missing (needs mass_kg and length_m, one per joint)");
+    return arm;
+  }
+  arm.mass_kg.assign(a.mass_kg().begin(), a.mass_kg().end());
+  arm.length_m.assign(a.length_m().begin(), a.length_m().end());
+  arm.gravity_mps2 = a.gravity_mps2();
+  require_size(pr, path + ".mass_kg", a.mass_kg_size(), dof, false);
+  require_size(pr, path + ".length_m", a.length_m_size(), dof, false);
+  for (size_t k = 0; k < arm.mass_kg.size(); ++k) {
+    pr.require_positive(path + ".mass_kg[" + std::to_string(k) + "]", arm.mass_kg[k]);
+  }
+  for (size_t k = 0; k < arm.length_m.size(); ++k) {
+    pr.require_positive(path + ".length_m[" + std::to_string(k) + "]", arm.length_m[k]);
+  }
+  pr.require_at_least(path + ".gravity_mps2", arm.gravity_mps2, 0.0);
+  return arm;
+}
+
+control::AftcParams to_aftc(const pb::AftcGains& g) {
+  control::AftcParams p;
+  p.a1 = g.a1(); p.a2 = g.a2(); p.b1 = g.b1(); p.b2 = g.b2();
+  p.p1 = g.p1(); p.p2 = g.p2(); p.k1 = g.k1(); p.delta = g.delta();
+  p.c1 = g.c1(); p.c2 = g.c2(); p.p3 = g.p3(); p.p4 = g.p4();
+  p.phi = g.phi(); p.gamma = g.gamma(); p.mu = g.mu();
+  p.cheb_order = g.cheb_order(); p.input_scale = g.input_scale();
+  p.gravity_ff = g.gravity_ff(); p.torque_limit = g.torque_limit_nm();
+  return p;
+}
+
+control::FtcParams to_ftc(const pb::FtcGains& g) {
+  control::FtcParams p;
+  p.beta = g.beta(); p.gamma = g.gamma(); p.K = g.k(); p.eta = g.eta(); p.phi = g.phi();
+  p.edot = g.edot() == pb::DIRECT ? control::FtcEdot::kDirect : control::FtcEdot::kTransmitted;
+  p.torque_limit = g.torque_limit_nm();
+  return p;
+}
+
+SideConfig to_side(const pb::Scenario& s, bool master, int dof, Problems& pr) {
+  const std::string path = master ? "master" : "slave";
+  const bool present = master ? s.has_master() : s.has_slave();
+  const pb::Side& in = master ? s.master() : s.slave();
+  SideConfig side;
+  if (!present) {
+    pr.add(path, "", "missing (needs plant, nominal and q0_rad)");
+    return side;
+  }
+  side.plant = to_arm(in.plant(), dof, pr, path + ".plant", in.has_plant());
+  side.nominal = to_arm(in.nominal(), dof, pr, path + ".nominal", in.has_nominal());
+  side.q0_rad.assign(in.q0_rad().begin(), in.q0_rad().end());
+  side.dq0_rad_s.assign(in.dq0_rad_s().begin(), in.dq0_rad_s().end());
+  require_size(pr, path + ".q0_rad", in.q0_rad_size(), dof, false);
+  require_size(pr, path + ".dq0_rad_s", in.dq0_rad_s_size(), dof, true);
+  for (size_t k = 0; k < side.q0_rad.size(); ++k) {
+    require_finite(pr, path + ".q0_rad[" + std::to_string(k) + "]", side.q0_rad[k]);
+  }
+  for (size_t k = 0; k < side.dq0_rad_s.size(); ++k) {
+    require_finite(pr, path + ".dq0_rad_s[" + std::to_string(k) + "]", side.dq0_rad_s[k]);
+  }
+  if (side.dq0_rad_s.empty()) side.dq0_rad_s.assign(static_cast<size_t>(dof), 0.0);
+  side.disturbance_nm = to_sinusoids(in.disturbance_nm(), pr, path + ".disturbance_nm");
+  require_size(pr, path + ".disturbance_nm", in.disturbance_nm_size(), dof, true);
+  side.aftc = to_aftc(in.aftc());
+  side.ftc = to_ftc(in.ftc());
+  Problems gains;
+  side.aftc.validate(gains);
+  pr.merge(gains, path + ".aftc");
+  Problems ftc;
+  side.ftc.validate(ftc);
+  pr.merge(ftc, path + ".ftc");
+  return side;
+}
+
+void check_window(Problems& pr, const std::string& path, double t0, double t1) {
+  require_finite(pr, path + ".t_start_s", t0);
+  require_finite(pr, path + ".t_end_s", t1);
+  if (!(t1 >= t0)) pr.add(path + ".t_end_s", t1, "must be >= t_start_s = " + format_double(t0));
+}
+
+TorqueWindow to_torque_window(const pb::TorqueWindow& w, int dof, Problems& pr,
+                              const std::string& path) {
+  TorqueWindow out;
+  out.t_start_s = w.t_start_s();
+  out.t_end_s = w.t_end_s();
+  out.window_time = w.time_base() == pb::WINDOW_START;
+  out.torque_nm = to_sinusoids(w.torque_nm(), pr, path + ".torque_nm");
+  check_window(pr, path, out.t_start_s, out.t_end_s);
+  require_size(pr, path + ".torque_nm", w.torque_nm_size(), dof, false);
+  return out;
+}
+
+netem::DelayModelConfig to_delay(const pb::DelayModel& d, bool present,
+                                 const netem::DelayModelConfig& paper, double step_s,
+                                 std::uint64_t default_seed) {
+  netem::DelayModelConfig c = paper;
+  c.seed = d.has_seed() ? d.seed() : default_seed;
+  c.min_s = d.has_min_s() ? d.min_s() : step_s;
+  c.max_s = d.max_s();
+  if (!present) return c;
+  using K = netem::DelayModelConfig::Kind;
+  switch (d.model_case()) {
+    case pb::DelayModel::kConstant:
+      c.kind = K::kConstant;
+      c.constant_s = d.constant().delay_s();
+      break;
+    case pb::DelayModel::kUniform:
+      c.kind = K::kUniform;
+      c.uniform_lo_s = d.uniform().lo_s();
+      c.uniform_hi_s = d.uniform().hi_s();
+      break;
+    case pb::DelayModel::kNormal:
+      c.kind = K::kNormal;
+      c.normal_mean_s = d.normal().mean_s();
+      c.normal_stddev_s = d.normal().stddev_s();
+      break;
+    case pb::DelayModel::kPareto:
+      c.kind = K::kPareto;
+      c.pareto_scale_s = d.pareto().scale_s();
+      c.pareto_shape = d.pareto().shape();
+      c.offset_s = d.pareto().offset_s();
+      break;
+    case pb::DelayModel::kPaperJitter: {
+      const pb::PaperJitter& j = d.paper_jitter();
+      c.kind = K::kPaperJitter;
+      // Unset fields keep this direction's paper value (the proto defaults are the forward ones).
+      if (j.has_base_s()) c.base_s = j.base_s();
+      if (j.has_amplitude_s()) c.amplitude_s = j.amplitude_s();
+      if (j.has_omega_rad_s()) c.omega_rad_s = j.omega_rad_s();
+      if (j.has_phase_rad()) c.phase_rad = j.phase_rad();
+      if (j.has_noise_mean_s()) c.noise_mean_s = j.noise_mean_s();
+      if (j.has_noise_variance_s2()) c.noise_variance_s2 = j.noise_variance_s2();
+      if (j.has_hold_s()) c.hold_s = j.hold_s();
+      break;
+    }
+    case pb::DelayModel::MODEL_NOT_SET:
+      break;  // the paper's jitter for this direction
+  }
+  return c;
+}
+
+}  // namespace
+
+const char* to_string(ControllerKind kind) noexcept {
+  return kind == ControllerKind::kFtc ? "ftc" : "aftc";
+}
+
+bool parse_controller(const std::string& text, ControllerKind& kind) noexcept {
+  if (text == "aftc") kind = ControllerKind::kAftc;
+  else if (text == "ftc") kind = ControllerKind::kFtc;
+  else return false;
+  return true;
+}
+
+Scenario parse_scenario(const std::string& text, const std::string& source) {
+  Problems pr;
+  pb::Scenario s;
+  Collector collector(pr);
+  gp::TextFormat::Parser parser;
+  parser.RecordErrorsTo(&collector);
+  if (!parser.ParseFromString(text, &s)) {
+    if (pr.empty()) pr.add("syntax", "", "the file is not valid Protobuf text format");
+    pr.throw_if_any(source);
+  }
+
+  Scenario out;
+  out.source_path = source;
+  gp::TextFormat::PrintToString(s, &out.text);
+  out.name = s.name();
+  out.dof = static_cast<int>(s.dof());
+  if (out.dof < kMinDof || out.dof > kMaxDof) {
+    pr.add("dof", std::to_string(s.dof()),
+           "must be " + std::to_string(kMinDof) + " or " + std::to_string(kMaxDof));
+    pr.throw_if_any(source);  // every per-joint check depends on it
+  }
+  out.controller = s.controller() == pb::FTC ? ControllerKind::kFtc : ControllerKind::kAftc;
+
+  const pb::Simulation& sim = s.simulation();
+  out.simulation.duration_s = sim.duration_s();
+  out.simulation.step_s = sim.step_s();
+  out.simulation.log_period_s = sim.log_period_s();
+  out.simulation.integrator = sim.integrator() == pb::SEMI_IMPLICIT_EULER
+                                  ? IntegratorKind::kSemiImplicitEuler
+                                  : IntegratorKind::kRk4;
+  pr.require_positive("simulation.duration_s", sim.duration_s());
+  pr.require_open("simulation.step_s", sim.step_s(), 0.0, 0.1);
+  if (!(sim.log_period_s() >= sim.step_s()) || !std::isfinite(sim.log_period_s())) {
+    pr.add("simulation.log_period_s", sim.log_period_s(),
+           "must be finite and >= simulation.step_s = " + format_double(sim.step_s()));
+  }
+
+  out.master = to_side(s, true, out.dof, pr);
+  out.slave = to_side(s, false, out.dof, pr);
+
+  for (int k = 0; k < s.operator_().torque_size(); ++k) {
+    out.op.torque.push_back(to_torque_window(s.operator_().torque(k), out.dof, pr,
+                                             "operator.torque[" + std::to_string(k) + "]"));
+  }
+  for (int k = 0; k < s.operator_().impedance_size(); ++k) {
+    const pb::ImpedanceWindow& w = s.operator_().impedance(k);
+    const std::string path = "operator.impedance[" + std::to_string(k) + "]";
+    ImpedanceWindow iw;
+    iw.t_start_s = w.t_start_s();
+    iw.t_end_s = w.t_end_s();
+    iw.stiffness_nm_rad = w.stiffness_nm_rad();
+    iw.damping_nms_rad = w.damping_nms_rad();
+    iw.window_time = w.time_base() == pb::WINDOW_START;
+    iw.reference_rad = to_sinusoids(w.reference_rad(), pr, path + ".reference_rad");
+    check_window(pr, path, iw.t_start_s, iw.t_end_s);
+    pr.require_at_least(path + ".stiffness_nm_rad", iw.stiffness_nm_rad, 0.0);
+    pr.require_at_least(path + ".damping_nms_rad", iw.damping_nms_rad, 0.0);
+    require_size(pr, path + ".reference_rad", w.reference_rad_size(), out.dof, false);
+    out.op.impedance.push_back(iw);
+  }
+  for (int k = 0; k < s.environment().passive_size(); ++k) {
+    const pb::PassiveContact& c = s.environment().passive(k);
+    const std::string path = "environment.passive[" + std::to_string(k) + "]";
+    PassiveContactConfig pc{c.t_start_s(), c.t_end_s(), c.mass_kg(), c.damping_ns_m(),
+                            c.stiffness_n_m()};
+    check_window(pr, path, pc.t_start_s, pc.t_end_s);
+    pr.require_at_least(path + ".mass_kg", pc.mass_kg, 0.0);
+    pr.require_at_least(path + ".damping_ns_m", pc.damping_ns_m, 0.0);
+    pr.require_at_least(path + ".stiffness_n_m", pc.stiffness_n_m, 0.0);
+    out.environment.passive.push_back(pc);
+  }
+  for (int k = 0; k < s.environment().torque_size(); ++k) {
+    out.environment.torque.push_back(to_torque_window(
+        s.environment().torque(k), out.dof, pr, "environment.torque[" + std::to_string(k) + "]"));
+  }
+
+  const pb::Network& net = s.network();
+  const double h = sim.step_s();
+  out.network.forward = to_delay(net.forward(), net.has_forward(),
+                                 netem::DelayModelConfig::paper_forward(), h, 1);
+  out.network.backward = to_delay(net.backward(), net.has_backward(),
+                                  netem::DelayModelConfig::paper_backward(), h, 2);
+  out.network.shared_noise = net.shared_noise();
+  if (net.shared_noise()) out.network.backward.seed = out.network.forward.seed;
+  out.network.channel =
+      net.channel() == pb::PACKET ? ChannelSemantics::kPacket : ChannelSemantics::kPaper;
+  Problems fwd, bwd;
+  out.network.forward.validate(fwd);
+  out.network.backward.validate(bwd);
+  pr.merge(fwd, "network.forward");
+  pr.merge(bwd, "network.backward");
+  if (out.network.channel == ChannelSemantics::kPacket) {
+    pr.add("network.channel", "PACKET", "not implemented yet in teleop-sim (use PAPER)");
+  }
+
+  const pb::Metrics& m = s.metrics();
+  out.metrics = {m.late_from_s(), m.settle_tol_rad(), m.bound_limit()};
+  pr.require_at_least("metrics.late_from_s", m.late_from_s(), 0.0);
+  pr.require_positive("metrics.settle_tol_rad", m.settle_tol_rad());
+  pr.require_positive("metrics.bound_limit", m.bound_limit());
+
+  pr.throw_if_any(source);
+  return out;
+}
+
+Scenario load_scenario(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot open the scenario file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_scenario(text.str(), path);
+}
+
+}  // namespace teleop::config

@@ -1,0 +1,68 @@
+// Recording files (DESIGN.md section 10): a header, one record per control step, a footer.
+#pragma once
+
+#include <cstdint>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace teleop::recording {
+
+/// What the header says about the run (mirrors recording.proto Header).
+struct HeaderInfo {
+  std::string software_version;
+  std::string producer;
+  std::string scenario_path;
+  std::string scenario_text;
+  std::string controller;
+  int dof = 0;
+  double step_s = 0.0;
+  std::uint64_t seed = 0;
+  std::int64_t start_unix_ns = 0;
+  double late_from_s = 10.0, settle_tol_rad = 0.02, bound_limit = 1e6;
+  double log_period_s = 0.01;
+};
+
+/// One control step with both sides; each vector holds dof values.
+struct StepRecord {
+  double t = 0.0;
+  std::vector<double> qm, qs, dqm, dqs, em, es, dem, des, sm, ss, fm, fs, fh, fe;
+  double dtm = 0.0, dts = 0.0, wm_norm = 0.0, ws_norm = 0.0;
+  /// Sizes every vector to dof (zeros).
+  void resize(int dof);
+};
+
+/// Writes a recording. Not for the real-time thread (it serializes and does file I/O).
+class Writer {
+ public:
+  /// Creates the file and writes the header; throws std::runtime_error if it cannot.
+  Writer(const std::string& path, const HeaderInfo& header);
+  ~Writer();
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  void write(const StepRecord& step);
+  /// Pushes buffered records to the file (the OS may still cache them).
+  void flush();
+  /// Writes the footer and closes; the destructor does it too.
+  void close();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Everything a recording holds, as read back.
+struct Contents {
+  HeaderInfo header;
+  std::vector<StepRecord> steps;
+  bool complete = false;   ///< the footer was found
+  bool truncated = false;  ///< the file ended inside a record (the tail was lost)
+};
+
+/// Reads a whole recording; throws std::runtime_error if the file is missing or has no header.
+/// A truncated tail is reported in Contents, not thrown.
+Contents read(const std::string& path);
+
+}  // namespace teleop::recording

@@ -1,0 +1,5 @@
+# Figures (gnuplot) and report.md from trajectory.csv files.
+add_library(teleop_report src/report.cpp)
+add_library(teleop::report ALIAS teleop_report)
+target_include_directories(teleop_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(teleop_report PRIVATE teleop::warnings)

@@ -1,0 +1,65 @@
+// The paper's figures (PNG via gnuplot) and a short Markdown report from per-run trajectory.csv.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace teleop::report {
+
+/// One run to show: one column of panels in every figure and one column of the metrics table.
+///
+/// `run_dir/trajectory.csv` is read by header name (never by position). It must hold a header
+/// line and one row per sample (every 10 ms) with at least these columns, n = DOF >= 1 found
+/// from the `qm_1, qm_2, ...` columns present, joints numbered from 1:
+///   `t` [s];
+///   `qm_j, qs_j` joint positions [rad];  `dqm_j, dqs_j` joint velocities [rad/s];
+///   `em_j, es_j` position errors [rad];  `Sm_j, Ss_j` sliding surfaces (read, not drawn);
+///   `Fm_j, Fs_j` control torques [N m]; `Fh_j` operator torque, `Fe_j` environment torque [N m];
+///   `dTm` forward delay master->slave [s], `dTs` backward delay slave->master [s].
+/// Extra columns are ignored. Every field of a used column must be a number (`nan`/`inf` allowed).
+struct RunInput {
+  /// Shown in panel titles and as the metrics table's column header, e.g. "aftc" or "ftc".
+  std::string label;
+  /// Directory holding `trajectory.csv`.
+  std::string run_dir;
+  /// key -> value text, in display order (e.g. "rms_error_late_rad" -> "0.0123"). Rows of the
+  /// table are the union of the runs' keys in order of first appearance; a key a run lacks is
+  /// shown as "-".
+  std::vector<std::pair<std::string, std::string>> metrics;
+};
+
+/// What write_report produced.
+struct ReportResult {
+  /// Paths of the PNG files written (out_dir joined with the file name), in this order:
+  /// position_errors.png, velocities.png, torques.png, tracking.png, delays.png.
+  std::vector<std::string> figures;
+  /// Path of the Markdown report (out_dir/report.md).
+  std::string report_md;
+};
+
+/// Draws the paper's figures for `runs` (one panel column per run, side by side, with shared
+/// x range and per-row shared y range) and writes into `out_dir` (created if missing):
+///   - `position_errors.png`: em_j (row "master") and es_j (row "slave") vs t;
+///   - `velocities.png`: dqm_j (row "master") and dqs_j (row "slave") vs t;
+///   - `torques.png`: Fm_j (+ Fh_j) and Fs_j (+ Fe_j) vs t; Fh/Fe are drawn only when some run
+///     has a non-zero value in them;
+///   - `tracking.png`: one row per joint, q_m blue solid and q_s red dotted vs t;
+///   - `delays.png`: dTm and dTs vs t;
+///   - `plots.gp`: the gnuplot script that drew them (run `gnuplot plots.gp` from out_dir to
+///     redraw after editing it; data paths in it are relative to out_dir when possible);
+///   - `report.md`: `title`, the metrics table, the figures embedded, and the run directories.
+/// Uses the `gnuplot` found on PATH with the pngcairo terminal when it exists, else png. Prints
+/// nothing to stdout or stderr.
+///
+/// Not real-time safe (allocates, does file I/O, forks a process). Not meant to be called from
+/// several threads at once with the same out_dir.
+///
+/// @throws std::runtime_error with a message naming the file and the problem when `runs` is empty,
+///   a run directory or its trajectory.csv is missing, a required column is missing (named), a
+///   field is not a number (file, line and column named), gnuplot is not on PATH, or gnuplot
+///   fails (its stderr is quoted).
+ReportResult write_report(const std::vector<RunInput>& runs, const std::string& out_dir,
+                          const std::string& title);
+
+}  // namespace teleop::report

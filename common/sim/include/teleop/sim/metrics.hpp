@@ -1,0 +1,59 @@
+// The figures of metrics.json (DESIGN.md section 4), computed the same way by every tool from the
+// per-step records.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "teleop/recording/recording.hpp"
+
+namespace teleop::sim {
+
+struct MetricsSettings {
+  double late_from_s = 10.0, settle_tol_rad = 0.02, bound_limit = 1e6, step_s = 0.001;
+};
+
+struct Percentiles {
+  double p50 = 0.0, p99 = 0.0, max = 0.0;
+};
+
+struct Metrics {
+  std::string controller;
+  double duration_s = 0.0;
+  std::optional<double> settle_time_s;  ///< null when it never settles
+  double settle_tol_rad = 0.0;
+  double rms_error_late_rad = 0.0, max_error_late_rad = 0.0, late_from_s = 0.0;
+  double peak_torque_nm = 0.0, torque_tv_rate_nm_per_s = 0.0;
+  bool bounded = true;
+  std::size_t steps = 0;
+  Percentiles delay_fwd_ms, delay_bwd_ms;  ///< dT_m and dT_s as applied
+};
+
+/// Feeds one step at a time; finish() gives the figures. Definitions (DESIGN.md section 4):
+/// E(t) = max |e| over joints of both sides; rms/max over t >= late_from_s; settle time = earliest
+/// t after which E <= tol at every step; torque TV rate = sum_k>=1 |F(k) - F(k-1)| / duration.
+class MetricsAccumulator {
+ public:
+  MetricsAccumulator(std::string controller, const MetricsSettings& settings);
+  void add(const recording::StepRecord& step);
+  Metrics finish() const;
+
+ private:
+  std::string controller_;
+  MetricsSettings s_;
+  std::size_t steps_ = 0, late_steps_ = 0;
+  double sum_sq_late_ = 0.0, max_late_ = 0.0, peak_ = 0.0, tv_ = 0.0, first_t_ = 0.0;
+  bool bounded_ = true, violated_ = false;
+  double settle_t_ = 0.0;
+  std::vector<double> prev_fm_, prev_fs_;
+  std::vector<double> dtm_, dts_;
+};
+
+/// metrics.json text: fixed key order and number format, so the same run gives the same bytes.
+std::string to_json(const Metrics& m);
+
+/// Key/value text pairs in metrics.json order (for report tables).
+std::vector<std::pair<std::string, std::string>> to_pairs(const Metrics& m);
+
+}  // namespace teleop::sim

@@ -1,0 +1,37 @@
+// The offline closed loop (DESIGN.md section 9): both sides, the same controller, plant and
+// scenario code as the processes, the channel in memory, deterministic for a seed.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "teleop/config/scenario.hpp"
+#include "teleop/sim/metrics.hpp"
+
+namespace teleop::sim {
+
+struct SimOptions {
+  std::string out_dir;                     ///< recording.pb, trajectory.csv, metrics.json
+  std::optional<std::uint64_t> seed;       ///< overrides the network seeds (forward N, backward N+1)
+  /// Called now and then with (simulated t, duration); may print progress. Optional.
+  std::function<void(double, double)> progress;
+  std::string software_version = "0.1.0";
+};
+
+struct SimResult {
+  Metrics metrics;
+  double wall_s = 0.0;  ///< wall-clock time of the loop
+  std::string recording_path, trajectory_path, metrics_path;
+};
+
+/// Runs the scenario with scenario.controller on both sides. Throws ConfigError on a config the
+/// controllers reject, std::runtime_error when an output cannot be written.
+SimResult run(const config::Scenario& scenario, const SimOptions& options);
+
+/// Network seeds after applying an override: forward = seed, backward = seed + 1 (or the same
+/// seed with shared noise).
+void apply_seed(config::Scenario& scenario, std::uint64_t seed);
+
+}  // namespace teleop::sim

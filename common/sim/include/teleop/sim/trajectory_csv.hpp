@@ -1,0 +1,33 @@
+// trajectory.csv: one row every log period with the columns the issue fixes
+// (t, qm_*, qs_*, dqm_*, dqs_*, em_*, es_*, Sm_*, Ss_*, Fm_*, Fs_*, Fh_*, Fe_*, dTm, dTs).
+#pragma once
+
+#include <cstdio>
+#include <string>
+
+#include "teleop/recording/recording.hpp"
+
+namespace teleop::sim {
+
+class TrajectoryCsv {
+ public:
+  /// Opens `path` and writes the header; throws std::runtime_error if it cannot.
+  /// Every `decimation`-th step added becomes a row (the first one included).
+  TrajectoryCsv(const std::string& path, int dof, long decimation);
+  ~TrajectoryCsv();
+  TrajectoryCsv(const TrajectoryCsv&) = delete;
+  TrajectoryCsv& operator=(const TrajectoryCsv&) = delete;
+
+  void add(const recording::StepRecord& step);
+  void close();
+
+ private:
+  std::FILE* f_ = nullptr;
+  int dof_;
+  long decimation_, count_ = 0;
+};
+
+/// Steps per row for a log period and a control step (at least 1).
+long decimation_for(double log_period_s, double step_s);
+
+}  // namespace teleop::sim

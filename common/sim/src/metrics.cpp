@@ -1,0 +1,139 @@
+// metrics.json figures from step records.
+#include "teleop/sim/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace teleop::sim {
+namespace {
+
+// Largest |x|; NaN if any entry is NaN (std::max would drop it).
+double max_abs(const std::vector<double>& v) {
+  double m = 0.0;
+  for (double x : v) {
+    if (std::isnan(x)) return x;
+    m = std::max(m, std::abs(x));
+  }
+  return m;
+}
+
+bool finite_below(const std::vector<double>& v, double limit) {
+  for (double x : v) {
+    if (!std::isfinite(x) || std::abs(x) > limit) return false;
+  }
+  return true;
+}
+
+double tv(const std::vector<double>& now, const std::vector<double>& prev) {
+  double s = 0.0;
+  for (size_t k = 0; k < now.size() && k < prev.size(); ++k) s += std::abs(now[k] - prev[k]);
+  return s;
+}
+
+Percentiles percentiles_ms(std::vector<double> v) {
+  Percentiles p;
+  if (v.empty()) return p;
+  std::sort(v.begin(), v.end());
+  auto at = [&](double q) {
+    const size_t idx = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1;
+    return 1e3 * v[std::min(idx, v.size() - 1)];
+  };
+  p.p50 = at(0.50);
+  p.p99 = at(0.99);
+  p.max = 1e3 * v.back();
+  return p;
+}
+
+std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+std::string pct(const Percentiles& p) {
+  return "{\"p50\": " + num(p.p50) + ", \"p99\": " + num(p.p99) + ", \"max\": " + num(p.max) + "}";
+}
+
+}  // namespace
+
+MetricsAccumulator::MetricsAccumulator(std::string controller, const MetricsSettings& settings)
+    : controller_(std::move(controller)), s_(settings) {}
+
+void MetricsAccumulator::add(const recording::StepRecord& st) {
+  if (steps_ == 0) first_t_ = st.t;
+  const double em = max_abs(st.em), es = max_abs(st.es);
+  const double E = std::isnan(em) ? em : std::max(em, es);
+  if (st.t >= s_.late_from_s) {
+    sum_sq_late_ += E * E;
+    max_late_ = std::max(max_late_, E);
+    ++late_steps_;
+  }
+  if (!(E <= s_.settle_tol_rad)) {  // NaN counts as a violation
+    violated_ = true;
+    settle_t_ = st.t + s_.step_s;  // earliest candidate: the next step
+  }
+  peak_ = std::max({peak_, max_abs(st.fm), max_abs(st.fs)});
+  if (steps_ > 0) tv_ += tv(st.fm, prev_fm_) + tv(st.fs, prev_fs_);
+  prev_fm_ = st.fm;
+  prev_fs_ = st.fs;
+  const double L = s_.bound_limit;
+  for (const std::vector<double>* v : {&st.qm, &st.qs, &st.dqm, &st.dqs, &st.em, &st.es, &st.fm,
+                                       &st.fs}) {
+    if (!finite_below(*v, L)) bounded_ = false;
+  }
+  dtm_.push_back(st.dtm);
+  dts_.push_back(st.dts);
+  ++steps_;
+}
+
+Metrics MetricsAccumulator::finish() const {
+  Metrics m;
+  m.controller = controller_;
+  m.steps = steps_;
+  m.duration_s = static_cast<double>(steps_) * s_.step_s;
+  m.settle_tol_rad = s_.settle_tol_rad;
+  m.late_from_s = s_.late_from_s;
+  const double end_t = first_t_ + m.duration_s;
+  if (!violated_) m.settle_time_s = first_t_;
+  else if (settle_t_ < end_t - 0.5 * s_.step_s) m.settle_time_s = settle_t_;
+  m.rms_error_late_rad = late_steps_ ? std::sqrt(sum_sq_late_ / static_cast<double>(late_steps_)) : 0.0;
+  m.max_error_late_rad = max_late_;
+  m.peak_torque_nm = peak_;
+  m.torque_tv_rate_nm_per_s = m.duration_s > 0 ? tv_ / m.duration_s : 0.0;
+  m.bounded = bounded_ && std::isfinite(m.rms_error_late_rad) && std::isfinite(peak_);
+  m.delay_fwd_ms = percentiles_ms(dtm_);
+  m.delay_bwd_ms = percentiles_ms(dts_);
+  return m;
+}
+
+std::vector<std::pair<std::string, std::string>> to_pairs(const Metrics& m) {
+  return {
+      {"controller", "\"" + m.controller + "\""},
+      {"duration_s", num(m.duration_s)},
+      {"settle_time_s", m.settle_time_s ? num(*m.settle_time_s) : "null"},
+      {"settle_tol_rad", num(m.settle_tol_rad)},
+      {"rms_error_late_rad", num(m.rms_error_late_rad)},
+      {"max_error_late_rad", num(m.max_error_late_rad)},
+      {"late_from_s", num(m.late_from_s)},
+      {"peak_torque_nm", num(m.peak_torque_nm)},
+      {"torque_tv_rate_nm_per_s", num(m.torque_tv_rate_nm_per_s)},
+      {"bounded", m.bounded ? "true" : "false"},
+      {"steps", std::to_string(m.steps)},
+      {"delay_fwd_ms", pct(m.delay_fwd_ms)},
+      {"delay_bwd_ms", pct(m.delay_bwd_ms)},
+  };
+}
+
+std::string to_json(const Metrics& m) {
+  std::string out = "{\n";
+  const auto pairs = to_pairs(m);
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    out += "  \"" + pairs[k].first + "\": " + pairs[k].second + (k + 1 < pairs.size() ? ",\n" : "\n");
+  }
+  out += "}\n";
+  return out;
+}
+
+}  // namespace teleop::sim

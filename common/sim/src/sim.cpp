@@ -1,0 +1,193 @@
+// The offline closed loop: both plants, both controllers, the paper channel, recorder and metrics.
+#include "teleop/sim/sim.hpp"
+
+#include <chrono>
+#include <filesystem>
+
+#include "teleop/control/side_controller.hpp"
+#include "teleop/dynamics/plant.hpp"
+#include "teleop/netem/delay_model.hpp"
+#include "teleop/recording/recording.hpp"
+#include "teleop/scenario/external.hpp"
+#include "teleop/sim/paper_channel.hpp"
+#include "teleop/sim/trajectory_csv.hpp"
+
+namespace teleop::sim {
+namespace {
+
+template <int N>
+dynamics::ArmParams<N> arm_params(const config::ArmConfig& a) {
+  dynamics::ArmParams<N> p;
+  for (int k = 0; k < N; ++k) {
+    p.mass_kg[k] = a.mass_kg[static_cast<size_t>(k)];
+    p.length_m[k] = a.length_m[static_cast<size_t>(k)];
+  }
+  p.gravity_mps2 = a.gravity_mps2;
+  return p;
+}
+
+template <int N>
+dynamics::Disturbance<N> disturbance(const config::SideConfig& side) {
+  dynamics::Disturbance<N> d;
+  for (size_t k = 0; k < side.disturbance_nm.size() && k < static_cast<size_t>(N); ++k) {
+    const config::Sinusoid& s = side.disturbance_nm[k];
+    d.amplitude_nm[k] = s.amplitude;
+    d.omega_rad_s[k] = s.omega_rad_s;
+    d.phase_rad[k] = s.phase_rad;
+    d.offset_nm[k] = s.offset;
+  }
+  return d;
+}
+
+template <int N>
+Vec<N> to_vec(const std::vector<double>& v) {
+  Vec<N> out;
+  for (int k = 0; k < N; ++k) out(k) = v[static_cast<size_t>(k)];
+  return out;
+}
+
+template <int N>
+void copy(const Vec<N>& v, std::vector<double>& out) {
+  for (int k = 0; k < N; ++k) out[static_cast<size_t>(k)] = v(k);
+}
+
+dynamics::Integrator integrator(config::IntegratorKind k) {
+  return k == config::IntegratorKind::kSemiImplicitEuler ? dynamics::Integrator::kSemiImplicitEuler
+                                                          : dynamics::Integrator::kRk4;
+}
+
+template <int N>
+SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
+  namespace fs = std::filesystem;
+  const double h = sc.simulation.step_s;
+  const long steps = std::lround(sc.simulation.duration_s / h);
+
+  control::SideController<N> ctrl_m, ctrl_s;
+  ctrl_m.configure(sc.controller, sc.master.aftc, sc.master.ftc, arm_params<N>(sc.master.nominal), h);
+  ctrl_s.configure(sc.controller, sc.slave.aftc, sc.slave.ftc, arm_params<N>(sc.slave.nominal), h);
+
+  const dynamics::Integrator integ = integrator(sc.simulation.integrator);
+  dynamics::Plant<N> plant_m(arm_params<N>(sc.master.plant), disturbance<N>(sc.master), integ);
+  dynamics::Plant<N> plant_s(arm_params<N>(sc.slave.plant), disturbance<N>(sc.slave), integ);
+  plant_m.set_state(to_vec<N>(sc.master.q0_rad), to_vec<N>(sc.master.dq0_rad_s));
+  plant_s.set_state(to_vec<N>(sc.slave.q0_rad), to_vec<N>(sc.slave.dq0_rad_s));
+
+  const netem::DelayModel delay_fwd(sc.network.forward), delay_bwd(sc.network.backward);
+  Sample<N> init_m, init_s;
+  init_m.q = plant_m.q();
+  init_s.q = plant_s.q();
+  PaperChannel<N> to_slave(h, sc.network.forward.max_s, init_m);   // carries master samples
+  PaperChannel<N> to_master(h, sc.network.backward.max_s, init_s); // carries slave samples
+
+  scenario::Operator<N> op(sc.op);
+  scenario::Environment<N> env(sc.environment);
+
+  fs::create_directories(opt.out_dir);
+  SimResult result;
+  result.recording_path = (fs::path(opt.out_dir) / "recording.pb").string();
+  result.trajectory_path = (fs::path(opt.out_dir) / "trajectory.csv").string();
+  result.metrics_path = (fs::path(opt.out_dir) / "metrics.json").string();
+
+  recording::HeaderInfo header;
+  header.software_version = opt.software_version;
+  header.producer = "teleop-sim";
+  header.scenario_path = sc.source_path;
+  header.scenario_text = sc.text;
+  header.controller = config::to_string(sc.controller);
+  header.dof = N;
+  header.step_s = h;
+  header.seed = sc.network.forward.seed;
+  header.late_from_s = sc.metrics.late_from_s;
+  header.settle_tol_rad = sc.metrics.settle_tol_rad;
+  header.bound_limit = sc.metrics.bound_limit;
+  header.log_period_s = sc.simulation.log_period_s;
+  recording::Writer writer(result.recording_path, header);
+  TrajectoryCsv csv(result.trajectory_path, N, decimation_for(sc.simulation.log_period_s, h));
+  MetricsAccumulator metrics(header.controller, {sc.metrics.late_from_s, sc.metrics.settle_tol_rad,
+                                                 sc.metrics.bound_limit, h});
+
+  recording::StepRecord rec;
+  rec.resize(N);
+  control::ControllerInput<N> in_m, in_s;
+  control::ControllerOutput<N> out_m, out_s;
+  const auto wall0 = std::chrono::steady_clock::now();
+
+  for (long k = 0; k < steps; ++k) {
+    const double t = static_cast<double>(k) * h;
+    const std::uint64_t idx = static_cast<std::uint64_t>(k);
+    const double dTm = delay_fwd.delay_s(idx, t);  // master -> slave
+    const double dTs = delay_bwd.delay_s(idx, t);  // slave -> master
+    const Sample<N> from_s = to_master.read(k, dTs);
+    const Sample<N> from_m = to_slave.read(k, dTm);
+
+    in_m.q = plant_m.q(); in_m.dq = plant_m.dq(); in_m.ddq = plant_m.ddq();
+    in_m.q_remote = from_s.q; in_m.dq_remote = from_s.dq; in_m.ddq_remote = from_s.ddq;
+    in_s.q = plant_s.q(); in_s.dq = plant_s.dq(); in_s.ddq = plant_s.ddq();
+    in_s.q_remote = from_m.q; in_s.dq_remote = from_m.dq; in_s.ddq_remote = from_m.ddq;
+    ctrl_m.update(in_m, out_m);
+    ctrl_s.update(in_s, out_s);
+
+    const Vec<N> fh = op.torque(t, plant_m.q(), plant_m.dq());
+    const Vec<N> fe_joint = env.joint_torque(t);
+    const dynamics::Contact contact = env.contact(t, plant_s.arm(), plant_s.q());
+
+    rec.t = t;
+    copy<N>(plant_m.q(), rec.qm); copy<N>(plant_s.q(), rec.qs);
+    copy<N>(plant_m.dq(), rec.dqm); copy<N>(plant_s.dq(), rec.dqs);
+
+    plant_m.step(t, h, out_m.F + fh, dynamics::Contact{});
+    plant_s.step(t, h, out_s.F + fe_joint, contact);
+
+    Sample<N> sm, ss;
+    sm.q = in_m.q; sm.dq = in_m.dq; sm.ddq = plant_m.ddq();
+    ss.q = in_s.q; ss.dq = in_s.dq; ss.ddq = plant_s.ddq();
+    to_slave.push(sm);
+    to_master.push(ss);
+
+    copy<N>(out_m.e, rec.em); copy<N>(out_s.e, rec.es);
+    copy<N>(out_m.de, rec.dem); copy<N>(out_s.de, rec.des);
+    copy<N>(out_m.S, rec.sm); copy<N>(out_s.S, rec.ss);
+    copy<N>(out_m.F, rec.fm); copy<N>(out_s.F, rec.fs);
+    copy<N>(fh, rec.fh);
+    copy<N>(Vec<N>(fe_joint + plant_s.contact_torque()), rec.fe);
+    rec.dtm = dTm;
+    rec.dts = dTs;
+    rec.wm_norm = ctrl_m.weight_norm();
+    rec.ws_norm = ctrl_s.weight_norm();
+    writer.write(rec);
+    csv.add(rec);
+    metrics.add(rec);
+
+    if (opt.progress && (k % 1000) == 999) opt.progress(t + h, sc.simulation.duration_s);
+    const bool finite = plant_m.q().allFinite() && plant_s.q().allFinite() &&
+                        plant_m.dq().allFinite() && plant_s.dq().allFinite();
+    if (!finite) break;  // diverged: the metrics say bounded = false; stop wasting time
+  }
+  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  writer.close();
+  csv.close();
+  result.metrics = metrics.finish();
+  std::FILE* f = std::fopen(result.metrics_path.c_str(), "w");
+  if (!f) throw std::runtime_error(result.metrics_path + ": cannot create");
+  const std::string json = to_json(result.metrics);
+  std::fputs(json.c_str(), f);
+  std::fclose(f);
+  return result;
+}
+
+}  // namespace
+
+void apply_seed(config::Scenario& sc, std::uint64_t seed) {
+  sc.network.forward.seed = seed;
+  sc.network.backward.seed = sc.network.shared_noise ? seed : seed + 1;
+}
+
+SimResult run(const config::Scenario& scenario, const SimOptions& options) {
+  config::Scenario sc = scenario;
+  if (options.seed) apply_seed(sc, *options.seed);
+  if (sc.dof == 2) return run_dof<2>(sc, options);
+  if (sc.dof == 3) return run_dof<3>(sc, options);
+  throw ConfigError(sc.source_path + ": dof = " + std::to_string(sc.dof) + ": must be 2 or 3");
+}
+
+}  // namespace teleop::sim

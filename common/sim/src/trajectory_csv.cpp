@@ -1,0 +1,44 @@
+// trajectory.csv writer.
+#include "teleop/sim/trajectory_csv.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+namespace teleop::sim {
+
+long decimation_for(double log_period_s, double step_s) {
+  const long d = std::lround(log_period_s / step_s);
+  return d < 1 ? 1 : d;
+}
+
+TrajectoryCsv::TrajectoryCsv(const std::string& path, int dof, long decimation)
+    : dof_(dof), decimation_(decimation) {
+  f_ = std::fopen(path.c_str(), "w");
+  if (!f_) throw std::runtime_error(path + ": cannot create");
+  std::string h = "t";
+  for (const char* name : {"qm", "qs", "dqm", "dqs", "em", "es", "Sm", "Ss", "Fm", "Fs", "Fh", "Fe"}) {
+    for (int j = 1; j <= dof; ++j) h += std::string(",") + name + "_" + std::to_string(j);
+  }
+  h += ",dTm,dTs\n";
+  std::fputs(h.c_str(), f_);
+}
+
+TrajectoryCsv::~TrajectoryCsv() { close(); }
+
+void TrajectoryCsv::add(const recording::StepRecord& s) {
+  if (count_++ % decimation_ != 0 || !f_) return;
+  std::fprintf(f_, "%.6f", s.t);
+  for (const std::vector<double>* v : {&s.qm, &s.qs, &s.dqm, &s.dqs, &s.em, &s.es, &s.sm, &s.ss,
+                                       &s.fm, &s.fs, &s.fh, &s.fe}) {
+    for (int j = 0; j < dof_; ++j) std::fprintf(f_, ",%.9g", (*v)[static_cast<size_t>(j)]);
+  }
+  std::fprintf(f_, ",%.9g,%.9g\n", s.dtm, s.dts);
+}
+
+void TrajectoryCsv::close() {
+  if (f_) std::fclose(f_);
+  f_ = nullptr;
+}
+
+}  // namespace teleop::sim

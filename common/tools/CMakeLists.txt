@@ -1,0 +1,11 @@
+# The user's offline commands.
+add_executable(teleop-sim teleop_sim.cpp)
+target_link_libraries(teleop-sim PRIVATE teleop::sim CLI11::CLI11 teleop::warnings)
+
+add_executable(teleop-bounds teleop_bounds.cpp)
+target_link_libraries(teleop-bounds PRIVATE teleop::config teleop::control teleop::dynamics
+                                            CLI11::CLI11 teleop::warnings)
+
+add_executable(teleop-report teleop_report.cpp)
+target_link_libraries(teleop-report PRIVATE teleop::report teleop::sim teleop::recording
+                                            CLI11::CLI11 teleop::warnings)

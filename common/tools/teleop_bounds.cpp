@@ -1,0 +1,80 @@
+// teleop-bounds: the settling-time bounds of spec section 10 for a scenario's AFTC gains.
+#include <cstdio>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "teleop/config/scenario.hpp"
+#include "teleop/control/bounds.hpp"
+#include "teleop/dynamics/planar_arm.hpp"
+
+namespace {
+
+template <int N>
+double lambda_max(const teleop::config::ArmConfig& a) {
+  teleop::dynamics::ArmParams<N> p;
+  for (int k = 0; k < N; ++k) {
+    p.mass_kg[k] = a.mass_kg[static_cast<size_t>(k)];
+    p.length_m[k] = a.length_m[static_cast<size_t>(k)];
+  }
+  return teleop::dynamics::max_inertia_eigenvalue(teleop::dynamics::PlanarArm<N>(p));
+}
+
+double lambda_max(const teleop::config::ArmConfig& a, int dof) {
+  return dof == 2 ? lambda_max<2>(a) : lambda_max<3>(a);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "teleop-bounds: evaluates the AFTC settling-time bounds (spec section 10: T1 of eq. 48, T2 of\n"
+      "eq. 52 in three readings, eq. 53 and the exact T(x0)) for a scenario's gains and nominal\n"
+      "arms (lambda_max(M0) is found over the configuration space)."};
+  std::string scenario_path;
+  bool json = false;
+  app.add_option("--scenario", scenario_path, "scenario file (Protobuf text format)")->required();
+  app.add_flag("--json", json, "print one JSON object (default: a short table)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    const teleop::config::Scenario sc = teleop::config::load_scenario(scenario_path);
+    const double lm = lambda_max(sc.master.nominal, sc.dof);
+    const double ls = lambda_max(sc.slave.nominal, sc.dof);
+    const teleop::control::BoundsReport r =
+        teleop::control::compute_bounds(sc.master.aftc, lm, sc.slave.aftc, ls);
+    if (json) {
+      std::cout << teleop::control::bounds_to_json(r);
+    } else {
+      const teleop::control::TimeBounds& t = r.overall;
+      std::printf("lambda_max(M0): master %.6f, slave %.6f kg m^2\n", lm, ls);
+      std::printf("chi3 %.6f  chi4 %.6f  beta0_min %.3f\n", r.reaching.chi3, r.reaching.chi4,
+                  r.reaching.beta0_min);
+      std::printf("T1 (48)  literal %.6f s   Lemma-2-consistent %.6f s\n", t.t1_literal.sum_s(),
+                  t.t1_consistent.sum_s());
+      std::printf("T2 (52)  literal %.6f s (%.6f %+.6f, invalid when negative)\n",
+                  t.t2_literal.sum_s(), t.t2_literal.first_s, t.t2_literal.second_s);
+      std::printf("         corrected %.6f s   re-derived %.6f s\n", t.t2_corrected.sum_s(),
+                  t.t2_rederived.sum_s());
+      for (size_t k = 0; k < teleop::control::kNumReadings; ++k) {
+        std::printf("T = max_i(T1i + T2i), %-26s %.4f s\n", teleop::control::kReadingNames[k],
+                    t.t_total_s[k]);
+      }
+      for (size_t k = 0; k < teleop::control::kNumX0; ++k) {
+        std::printf("exact T(x0 = %-4s) %.6f s   literal (53) %.6f s\n",
+                    teleop::control::kReportX0[k].key, t.t_exact_s[k], t.t2_hat_literal_s[k]);
+      }
+      for (const teleop::Problem& p : r.problems) std::printf("problem: %s\n", p.to_string().c_str());
+    }
+    return 0;
+  } catch (const teleop::ConfigError& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "teleop-bounds: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,83 @@
+// teleop-sim: both sides in one process, faster than real time, deterministic for a seed.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "teleop/config/scenario.hpp"
+#include "teleop/sim/sim.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "teleop-sim: runs master and slave (plant + AFTC or FTC) in one process with the paper's\n"
+      "jittering-delay channel, faster than real time. Writes recording.pb, trajectory.csv and\n"
+      "metrics.json into --out. Same scenario and seed give byte-identical outputs."};
+  std::string scenario_path, controller_text, out_dir;
+  std::uint64_t seed = 0;
+  bool quiet = false;
+  app.add_option("--scenario", scenario_path, "scenario file (Protobuf text format)")
+      ->required();
+  app.add_option("--controller", controller_text, "aftc or ftc (default: the scenario's)")
+      ->check(CLI::IsMember({"aftc", "ftc"}));
+  auto* seed_opt = app.add_option("--seed", seed, "network noise seed (forward N, backward N+1)");
+  app.add_option("--out", out_dir, "output directory (default out/sim/<scenario>-<controller>)");
+  app.add_flag("-q,--quiet", quiet, "no progress or summary on stderr");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+
+  try {
+    teleop::config::Scenario sc = teleop::config::load_scenario(scenario_path);
+    if (!controller_text.empty()) teleop::config::parse_controller(controller_text, sc.controller);
+    if (out_dir.empty()) {
+      const std::string stem = std::filesystem::path(scenario_path).stem().string();
+      out_dir = "out/sim/" + stem + "-" + teleop::config::to_string(sc.controller);
+    }
+    teleop::sim::SimOptions opt;
+    opt.out_dir = out_dir;
+    if (*seed_opt) opt.seed = seed;
+    const bool tty = isatty(STDERR_FILENO) != 0;
+    const auto start = std::chrono::steady_clock::now();
+    auto last = start;
+    if (!quiet) {
+      // Progress only on runs longer than a second, at most twice a second.
+      opt.progress = [&](double t, double total) {
+        const auto now = std::chrono::steady_clock::now();
+        if (now - start < std::chrono::seconds(1) || now - last < std::chrono::milliseconds(500)) {
+          return;
+        }
+        last = now;
+        std::fprintf(stderr, "%steleop-sim: t = %.1f / %.1f s (%.0f%%)%s", tty ? "\r" : "", t,
+                     total, 100.0 * t / total, tty ? "" : "\n");
+      };
+    }
+    const teleop::sim::SimResult r = teleop::sim::run(sc, opt);
+    if (!quiet) {
+      const teleop::sim::Metrics& m = r.metrics;
+      std::fprintf(stderr,
+                   "%steleop-sim: %s %s, %.1f s simulated in %.3f s (%.0fx real time)\n"
+                   "  bounded %s, rms_error_late %.4g rad (t >= %g s), max_error_late %.4g rad, "
+                   "peak torque %.4g N m, torque TV %.4g N m/s\n"
+                   "  wrote %s\n",
+                   tty ? "\r" : "", sc.name.empty() ? scenario_path.c_str() : sc.name.c_str(),
+                   teleop::config::to_string(sc.controller), m.duration_s, r.wall_s,
+                   r.wall_s > 0 ? m.duration_s / r.wall_s : 0.0, m.bounded ? "yes" : "NO",
+                   m.rms_error_late_rad, m.late_from_s, m.max_error_late_rad, m.peak_torque_nm,
+                   m.torque_tv_rate_nm_per_s, out_dir.c_str());
+    }
+    return r.metrics.bounded ? 0 : 1;
+  } catch (const teleop::ConfigError& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "teleop-sim: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,37 @@
+# Unit tests (label "unit"), one binary per library.
+include(GoogleTest)
+
+# teleop_add_gtest(<name> LABEL <label> SOURCES ... LIBS ... [TIMEOUT s])
+function(teleop_add_gtest name)
+  cmake_parse_arguments(T "" "LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 60)
+  endif()
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} teleop::test_support GTest::gtest_main
+                                        teleop::warnings)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
+    PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT})
+endfunction()
+
+teleop_add_gtest(test_dynamics LABEL unit
+  SOURCES dynamics/test_planar_arm.cpp dynamics/test_plant.cpp
+  LIBS teleop::dynamics)
+teleop_add_gtest(test_control LABEL unit
+  SOURCES control/test_aftc.cpp control/test_ftc.cpp control/test_bounds.cpp
+  LIBS teleop::control Boost::headers)
+teleop_add_gtest(test_no_alloc LABEL unit
+  SOURCES control/test_no_alloc.cpp
+  LIBS teleop::control teleop::dynamics teleop::sim teleop::netem_models teleop::alloc_counter)
+teleop_add_gtest(test_netem_models LABEL unit
+  SOURCES netem/test_delay_model.cpp
+  LIBS teleop::netem_models)
+teleop_add_gtest(test_config LABEL unit
+  SOURCES config/test_scenario.cpp
+  LIBS teleop::config)
+teleop_add_gtest(test_sim LABEL unit
+  SOURCES sim/test_metrics.cpp sim/test_recording.cpp sim/test_channel.cpp
+  LIBS teleop::sim teleop::recording)
+teleop_add_gtest(test_report LABEL unit
+  SOURCES report/test_report.cpp
+  LIBS teleop::report)

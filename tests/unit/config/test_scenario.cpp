@@ -1,0 +1,191 @@
+// Scenario loading: the shipped files load with the spec's values; every kind of bad input is
+// reported with its field path, value and range, all at once.
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "teleop/config/scenario.hpp"
+#include "teleop/core/math.hpp"
+
+namespace teleop::config {
+namespace {
+
+const std::string kDir = TELEOP_SOURCE_DIR "/deploy/scenarios/";
+
+// A minimal valid 2-DOF scenario; tests append or replace lines.
+const std::string kBase = R"(
+dof: 2
+master {
+  plant   { mass_kg: [1.2, 1.1] length_m: [1.0, 2.0] }
+  nominal { mass_kg: [1.0, 1.0] length_m: [1.0, 2.0] }
+  q0_rad: [0.5, 0.5]
+  @M@
+}
+slave {
+  plant   { mass_kg: [1.3, 1.2] length_m: [1.0, 2.0] }
+  nominal { mass_kg: [1.0, 1.0] length_m: [1.0, 2.0] }
+  q0_rad: [0, 0]
+  @S@
+}
+@T@
+)";
+
+// kBase with text placed in the master block (@M@), the slave block (@S@) or the top level (@T@);
+// `replace` swaps one line of the base instead, for fields that may appear only once.
+std::string compose(const std::string& m, const std::string& s, const std::string& t,
+                    const std::string& from = "", const std::string& to = "") {
+  std::string out = kBase;
+  auto put = [&](const std::string& key, const std::string& value) {
+    out.replace(out.find(key), key.size(), value);
+  };
+  put("@M@", m);
+  put("@S@", s);
+  put("@T@", t);
+  if (!from.empty()) out.replace(out.rfind(from), from.size(), to);  // the last occurrence
+  return out;
+}
+
+std::string error_text(const std::string& text) {
+  try {
+    parse_scenario(text, "test.pbtxt");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Scenario, ShippedFilesLoadWithTheSpecValues) {
+  const Scenario c1 = load_scenario(kDir + "case1_free_motion.pbtxt");
+  EXPECT_EQ(c1.dof, 2);
+  EXPECT_DOUBLE_EQ(c1.simulation.duration_s, 30.0);
+  EXPECT_NEAR(c1.master.q0_rad[0], kPi / 6, 1e-15);
+  EXPECT_DOUBLE_EQ(c1.master.aftc.a1, 0.3);
+  EXPECT_DOUBLE_EQ(c1.master.aftc.k1, 1.2);
+  EXPECT_DOUBLE_EQ(c1.master.aftc.delta, 0.01);
+  EXPECT_DOUBLE_EQ(c1.master.aftc.gamma, 20.0);
+  EXPECT_DOUBLE_EQ(c1.slave.ftc.gamma, 1.5);
+  EXPECT_EQ(c1.network.forward.kind, netem::DelayModelConfig::Kind::kPaperJitter);
+  EXPECT_DOUBLE_EQ(c1.network.forward.base_s, 0.4);
+  EXPECT_DOUBLE_EQ(c1.network.backward.omega_rad_s, 3.0);
+  EXPECT_DOUBLE_EQ(c1.network.backward.noise_variance_s2, 0.02);
+  EXPECT_DOUBLE_EQ(c1.network.forward.min_s, 0.001);  // defaults to h
+  EXPECT_EQ(c1.network.forward.seed, 1u);
+  EXPECT_EQ(c1.network.backward.seed, 2u);
+
+  const Scenario c2 = load_scenario(kDir + "case2_human_operator.pbtxt");
+  ASSERT_EQ(c2.op.torque.size(), 1u);
+  EXPECT_DOUBLE_EQ(c2.op.torque[0].t_start_s, 15.0);
+  EXPECT_NEAR(c2.op.torque[0].torque_nm[0].at(c2.op.torque[0].local_time(17.5)), 4.0, 1e-12);
+
+  const Scenario c3 = load_scenario(kDir + "case3_environment_contact.pbtxt");
+  ASSERT_EQ(c3.environment.passive.size(), 1u);
+  EXPECT_DOUBLE_EQ(c3.environment.passive[0].stiffness_n_m, 50.0);
+  ASSERT_EQ(c3.environment.torque.size(), 1u);
+  EXPECT_FALSE(c3.environment.torque[0].window_time);
+
+  const Scenario e3 = load_scenario(kDir + "experiment_3dof.pbtxt");
+  EXPECT_EQ(e3.dof, 3);
+  EXPECT_EQ(e3.op.impedance.size(), 1u);
+}
+
+TEST(Scenario, DefaultsFillOmittedGainsAndNetwork) {
+  const Scenario s = parse_scenario(compose("", "", ""), "base");
+  EXPECT_DOUBLE_EQ(s.master.aftc.c1, 10.0);
+  EXPECT_DOUBLE_EQ(s.master.aftc.phi, 0.01);
+  EXPECT_EQ(s.master.aftc.cheb_order, 3);
+  EXPECT_DOUBLE_EQ(s.slave.ftc.K, 5.0);
+  EXPECT_DOUBLE_EQ(s.network.backward.base_s, 0.3);  // the paper's backward channel
+  EXPECT_DOUBLE_EQ(s.master.plant.gravity_mps2, 9.81);
+  EXPECT_EQ(s.master.dq0_rad_s, std::vector<double>({0.0, 0.0}));
+}
+
+TEST(Scenario, SharedNoiseCopiesTheSeed) {
+  const Scenario s = parse_scenario(compose("", "", "network { shared_noise: true forward { seed: 7 } }"), "x");
+  EXPECT_EQ(s.network.backward.seed, 7u);
+}
+
+TEST(ScenarioErrors, MissingFile) {
+  try {
+    load_scenario("/nonexistent/file.pbtxt");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), "/nonexistent/file.pbtxt: cannot open the scenario file");
+  }
+}
+
+TEST(ScenarioErrors, SyntaxErrorHasLineAndColumn) {
+  const std::string w = error_text("dof: 2\nmaster {\n  q0_rad: [0.5, \n}\n");
+  EXPECT_NE(w.find("test.pbtxt: line 4:1"), std::string::npos) << w;
+}
+
+TEST(ScenarioErrors, UnknownFieldIsNamed) {
+  const std::string w = error_text(compose("", "", "simulation { duration: 3 }"));
+  EXPECT_NE(w.find("line 15:22"), std::string::npos) << w;
+  EXPECT_NE(w.find("duration"), std::string::npos) << w;
+}
+
+TEST(ScenarioErrors, EachConstraintOfSection12) {
+  struct Case {
+    std::string m, s, t, from, to, expect;
+  };
+  const std::string mp = "mass_kg: [1.2, 1.1] length_m: [1.0, 2.0]";
+  const std::string sn = "nominal { mass_kg: [1.0, 1.0] length_m: [1.0, 2.0] }";
+  const std::vector<Case> cases = {
+      {"aftc { p3: 1.0 }", "", "", "", "", "master.aftc.p3 = 1: must be in (0, 1)"},
+      {"aftc { p3: 0 }", "", "", "", "", "master.aftc.p3 = 0: must be in (0, 1)"},
+      {"aftc { p4: 1.0 }", "", "", "", "", "master.aftc.p4 = 1: must be > 1"},
+      {"", "aftc { k1: 1.0 p1: 1.0 }", "", "", "", "slave.aftc.k1*p1 = 1: must be < 1"},
+      {"", "aftc { k1: 1.2 p2: 0.8 }", "", "", "", "slave.aftc.k1*p2 = 0.96: must be > 1"},
+      {"aftc { k1: 2.0 }", "", "", "", "", "master.aftc.k1 = 2: must be in (0, 2)"},
+      {"aftc { a1: -0.3 }", "", "", "", "", "master.aftc.a1 = -0.3: must be > 0"},
+      {"aftc { delta: 0 }", "", "", "", "", "master.aftc.delta = 0: must be > 0"},
+      {"aftc { mu: 0 }", "", "", "", "", "master.aftc.mu = 0: must be > 0"},
+      {"aftc { cheb_order: 0 }", "", "", "", "", "master.aftc.cheb_order = 0: must be in [1, 8]"},
+      {"", "ftc { gamma: 2.5 }", "", "", "", "slave.ftc.gamma = 2.5: must be in (1, 2)"},
+      {"", "", "", mp, "mass_kg: [1.2, -1] length_m: [1.0, 2.0]", "master.plant.mass_kg[1] = -1: must be > 0"},
+      {"", "", "", sn, "nominal { mass_kg: [1, 1] length_m: [0, 2] }", "slave.nominal.length_m[0] = 0: must be > 0"},
+      {"", "", "", "q0_rad: [0.5, 0.5]", "q0_rad: [0.1]", "master.q0_rad: has 1 values, expected 2"},
+      {"", "", "", "dof: 2", "dof: 3", "master.plant.mass_kg: has 2 values, expected 3"},
+      {"", "", "", "dof: 2", "dof: 3", "slave.q0_rad: has 2 values, expected 3"},
+      {"", "", "", "dof: 2", "dof: 4", "dof = 4: must be 2 or 3"},
+      {"", "", "simulation { step_s: 0 }", "", "", "simulation.step_s = 0: must be in (0, 0.1)"},
+      {"", "", "network { forward { constant { delay_s: -0.1 } } }", "", "", "network.forward.constant_s = -0.1"},
+      {"", "", "network { backward { paper_jitter { noise_variance_s2: -1 } } }", "", "", "network.backward.noise_variance_s2 = -1"},
+      {"", "", "operator { torque { t_start_s: 5 t_end_s: 4 torque_nm {} torque_nm {} } }", "", "", "operator.torque[0].t_end_s = 4: must be >= t_start_s = 5"},
+      {"", "", "operator { torque { t_start_s: 1 t_end_s: 4 torque_nm {} } }", "", "", "operator.torque[0].torque_nm: has 1 values, expected 2"},
+      {"", "", "environment { passive { t_start_s: 1 t_end_s: 2 stiffness_n_m: -5 } }", "", "", "environment.passive[0].stiffness_n_m = -5"},
+  };
+  for (const Case& c : cases) {
+    const std::string w = error_text(compose(c.m, c.s, c.t, c.from, c.to));
+    EXPECT_NE(w.find(c.expect), std::string::npos) << "for " << c.expect << "\ngot: " << w;
+    EXPECT_EQ(w.rfind("test.pbtxt: ", 0), 0u) << w;
+  }
+}
+
+TEST(ScenarioErrors, AllProblemsAreReportedAtOnce) {
+  const std::string w = error_text(compose("aftc { p3: 2 p4: 0.5 }", "ftc { k: -1 }",
+                                           "simulation { duration_s: -3 }", "q0_rad: [0, 0]",
+                                           "q0_rad: [1]"));
+  std::istringstream lines(w);
+  std::string line;
+  int n = 0;
+  while (std::getline(lines, line)) {
+    ++n;
+    EXPECT_EQ(line.rfind("test.pbtxt: ", 0), 0u) << line;
+  }
+  EXPECT_EQ(n, 5) << w;
+  for (const char* part : {"simulation.duration_s = -3", "master.aftc.p3 = 2", "master.aftc.p4 = 0.5",
+                           "slave.q0_rad: has 1 values", "slave.ftc.K = -1"}) {
+    EXPECT_NE(w.find(part), std::string::npos) << part << "\n" << w;
+  }
+}
+
+TEST(Controller, ParseNames) {
+  ControllerKind k = ControllerKind::kAftc;
+  EXPECT_TRUE(parse_controller("ftc", k));
+  EXPECT_EQ(k, ControllerKind::kFtc);
+  EXPECT_FALSE(parse_controller("pid", k));
+}
+
+}  // namespace
+}  // namespace teleop::config

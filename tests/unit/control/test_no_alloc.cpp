@@ -1,0 +1,112 @@
+// The real-time path allocates nothing: AFTC update, FTC update, one plant step (both
+// integrators, with and without contact), the paper channel and the delay model, for n = 2 and 3.
+#include <gtest/gtest.h>
+
+#include "alloc_counter.hpp"
+#include "teleop/control/side_controller.hpp"
+#include "teleop/dynamics/plant.hpp"
+#include "teleop/netem/delay_model.hpp"
+#include "teleop/sim/paper_channel.hpp"
+
+namespace teleop {
+namespace {
+
+using testing::AllocationScope;
+
+template <int N>
+dynamics::ArmParams<N> arm() {
+  dynamics::ArmParams<N> p;
+  for (int k = 0; k < N; ++k) {
+    p.mass_kg[k] = 1.0 + 0.1 * k;
+    p.length_m[k] = 1.0 + 0.5 * k;
+  }
+  return p;
+}
+
+template <int N>
+control::ControllerInput<N> input() {
+  control::ControllerInput<N> in;
+  for (int k = 0; k < N; ++k) {
+    in.q(k) = 0.3 - 0.1 * k; in.dq(k) = 0.2; in.ddq(k) = -0.4;
+    in.q_remote(k) = 0.1 * k; in.dq_remote(k) = -0.1; in.ddq_remote(k) = 0.3;
+  }
+  return in;
+}
+
+TEST(CountingAllocator, SeesAnAllocation) {
+  // The counter must work, or the zero results below would prove nothing.
+  AllocationScope scope;
+  std::vector<double>* volatile p = new std::vector<double>(100);
+  const std::size_t seen = scope.count();
+  delete p;
+  EXPECT_GE(seen, 2u);
+}
+
+template <int N>
+void controllers_do_not_allocate() {
+  for (control::ControllerKind kind : {control::ControllerKind::kAftc, control::ControllerKind::kFtc}) {
+    control::SideController<N> c;
+    control::AftcParams ap;
+    ap.gravity_ff = true;
+    ap.torque_limit = 50.0;
+    control::FtcParams fp;
+    fp.edot = control::FtcEdot::kDirect;
+    c.configure(kind, ap, fp, arm<N>(), 0.001);
+    const control::ControllerInput<N> in = input<N>();
+    control::ControllerOutput<N> out;
+    AllocationScope scope;
+    for (int k = 0; k < 1000; ++k) c.update(in, out);
+    volatile double sink = c.weight_norm();
+    (void)sink;
+    EXPECT_EQ(scope.count(), 0u) << "controller kind " << static_cast<int>(kind) << ", N = " << N;
+    EXPECT_TRUE(out.F.allFinite());
+  }
+}
+
+TEST(NoAllocation, ControllerUpdate2) { controllers_do_not_allocate<2>(); }
+TEST(NoAllocation, ControllerUpdate3) { controllers_do_not_allocate<3>(); }
+
+template <int N>
+void plant_does_not_allocate() {
+  for (dynamics::Integrator integ : {dynamics::Integrator::kRk4, dynamics::Integrator::kSemiImplicitEuler}) {
+    dynamics::Disturbance<N> d;
+    d.amplitude_nm.fill(0.2);
+    d.omega_rad_s.fill(1.0);
+    dynamics::Plant<N> plant(arm<N>(), d, integ);
+    plant.set_state(Vec<N>::Constant(0.2), Vec<N>::Zero());
+    dynamics::Contact contact;
+    contact.active = true;
+    contact.mass_kg = 0.5;
+    contact.damping_ns_m = 5;
+    contact.stiffness_n_m = 50;
+    AllocationScope scope;
+    for (int k = 0; k < 100; ++k) {
+      plant.step(k * 1e-3, 1e-3, Vec<N>::Constant(1.0), k % 2 ? contact : dynamics::Contact{});
+    }
+    EXPECT_EQ(scope.count(), 0u) << "N = " << N;
+    EXPECT_TRUE(plant.q().allFinite());
+  }
+}
+
+TEST(NoAllocation, PlantStep2) { plant_does_not_allocate<2>(); }
+TEST(NoAllocation, PlantStep3) { plant_does_not_allocate<3>(); }
+
+TEST(NoAllocation, ChannelAndDelayModel) {
+  sim::Sample<2> init;
+  sim::PaperChannel<2> ch(0.001, 2.0, init);
+  const netem::DelayModel model(netem::DelayModelConfig::paper_forward());
+  AllocationScope scope;
+  double acc = 0.0;
+  for (long k = 0; k < 5000; ++k) {
+    const double d = model.delay_s(static_cast<std::uint64_t>(k), static_cast<double>(k) * 1e-3);
+    acc += ch.read(k, d).q(0);
+    sim::Sample<2> s;
+    s.q.setConstant(static_cast<double>(k));
+    ch.push(s);
+  }
+  EXPECT_EQ(scope.count(), 0u);
+  EXPECT_GT(acc, 0.0);
+}
+
+}  // namespace
+}  // namespace teleop

@@ -1,0 +1,364 @@
+// Tests of teleop::report::write_report on synthetic trajectory.csv files (needs gnuplot on PATH).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iterator>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "teleop/report/report.hpp"
+
+namespace teleop::report {
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* const kFigures[] = {"position_errors.png", "velocities.png", "torques.png",
+                                "tracking.png", "delays.png"};
+
+std::string read_all(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+struct CsvOptions {
+  std::size_t dof = 2;
+  double duration_s = 3.0;
+  bool operator_torque = true;  // Fh non-zero
+  std::string drop_column;      // leave this column out of header and rows
+  std::function<std::string(std::size_t row, const std::string& column, double value)> field;
+};
+
+CsvOptions with_dof(std::size_t dof, double duration_s = 3.0) {
+  CsvOptions o;
+  o.dof = dof;
+  o.duration_s = duration_s;
+  return o;
+}
+
+// The synthetic value of column `c` at time t: decaying errors, sinusoidal positions and torques,
+// the paper's delay profiles without their noise term, Fe zero throughout.
+double synthetic_value(const std::string& c, double t, bool operator_torque) {
+  if (c == "t") return t;
+  if (c == "dTm") return 0.4 + 0.3 * std::sin(2.0 * t);
+  if (c == "dTs") return 0.3 + 0.2 * std::sin(3.0 * t);
+  const std::size_t us = c.find('_');
+  const std::string p = c.substr(0, us);
+  const double j = std::stod(c.substr(us + 1));
+  if (p == "qm") return 0.5 * std::sin(t + j);
+  if (p == "qs") return 0.5 * std::sin(t - 0.4 + j);
+  if (p == "dqm") return 0.5 * std::cos(t + j);
+  if (p == "dqs") return 0.5 * std::cos(t - 0.4 + j);
+  if (p == "em" || p == "Sm") return 0.3 * std::exp(-t) * std::cos(3.0 * t + j);
+  if (p == "es" || p == "Ss") return -0.2 * std::exp(-t) * std::cos(2.0 * t + j);
+  if (p == "Fm") return 5.0 * std::sin(4.0 * t + j);
+  if (p == "Fs") return 4.0 * std::cos(4.0 * t + j);
+  if (p == "Fh") return operator_torque ? 2.0 * std::sin(0.5 * t) : 0.0;
+  return 0.0;
+}
+
+// Writes dir/trajectory.csv in the project's column order, with synthetic_value() values.
+void write_csv(const fs::path& dir, const CsvOptions& o) {
+  fs::create_directories(dir);
+  std::vector<std::string> cols = {"t"};
+  for (const char* prefix :
+       {"qm", "qs", "dqm", "dqs", "em", "es", "Sm", "Ss", "Fm", "Fs", "Fh", "Fe"}) {
+    for (std::size_t j = 1; j <= o.dof; ++j) cols.push_back(prefix + ("_" + std::to_string(j)));
+  }
+  cols.push_back("dTm");
+  cols.push_back("dTs");
+
+  std::ofstream out(dir / "trajectory.csv");
+  bool first = true;
+  for (const std::string& c : cols) {
+    if (c == o.drop_column) continue;
+    out << (first ? "" : ",") << c;
+    first = false;
+  }
+  out << "\n";
+  const auto steps = static_cast<std::size_t>(std::lround(o.duration_s / 0.01));
+  for (std::size_t k = 0; k <= steps; ++k) {
+    const double t = 0.01 * static_cast<double>(k);
+    first = true;
+    for (const std::string& c : cols) {
+      if (c == o.drop_column) continue;
+      const double v = synthetic_value(c, t, o.operator_torque);
+      std::ostringstream field;
+      field.precision(9);
+      field << v;
+      out << (first ? "" : ",") << (o.field ? o.field(k, c, v) : field.str());
+      first = false;
+    }
+    out << "\n";
+  }
+}
+
+class ReportTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    root_ = fs::temp_directory_path() /
+            ("teleop_report_" + std::to_string(::getpid()) + "_" + info->name());
+    fs::remove_all(root_);
+    fs::create_directories(root_);
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(root_);  // keep the evidence when a test fails
+  }
+
+  // Runs f, expects a std::runtime_error, returns its text.
+  template <typename F>
+  static std::string error_of(F&& f) {
+    try {
+      f();
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    ADD_FAILURE() << "no std::runtime_error thrown";
+    return "";
+  }
+
+  static void expect_png(const fs::path& p) {
+    ASSERT_TRUE(fs::exists(p)) << p;
+    const std::string bytes = read_all(p);
+    EXPECT_EQ(bytes.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << p;
+    // A blank canvas of this size compresses to a few hundred bytes; curves, text and grid make
+    // tens of kilobytes.
+    EXPECT_GT(bytes.size(), 10000u) << p;
+  }
+
+  fs::path root_;
+};
+
+TEST_F(ReportTest, OneRunTwoDofWritesFiguresScriptAndReport) {
+  write_csv(root_ / "aftc", {});
+  const fs::path out = root_ / "report";
+  const RunInput run{"aftc",
+                     (root_ / "aftc").string(),
+                     {{"rms_error_late_rad", "0.0123"}, {"peak_torque_nm", "42.5"}}};
+
+  const ReportResult res = write_report({run}, out.string(), "Case 1");
+
+  ASSERT_EQ(res.figures.size(), std::size(kFigures));
+  for (std::size_t i = 0; i < res.figures.size(); ++i) {
+    EXPECT_EQ(res.figures[i], (out / kFigures[i]).string());
+    expect_png(res.figures[i]);
+  }
+  EXPECT_EQ(res.report_md, (out / "report.md").string());
+  const std::string md = read_all(res.report_md);
+  EXPECT_NE(md.find("# Case 1"), std::string::npos);
+  EXPECT_NE(md.find("| metric | aftc |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| rms_error_late_rad | 0.0123 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| peak_torque_nm | 42.5 |"), std::string::npos) << md;
+  for (const char* f : kFigures) {
+    EXPECT_NE(md.find(std::string("](") + f + ")"), std::string::npos) << f;
+  }
+  EXPECT_NE(md.find(run.run_dir), std::string::npos);
+  EXPECT_NE(md.find("| 2 | 301 |"), std::string::npos) << md;  // DOF and samples
+
+  const std::string gp = read_all(out / "plots.gp");
+  EXPECT_NE(gp.find("set datafile separator ','"), std::string::npos);
+  EXPECT_NE(gp.find("'../aftc/trajectory.csv'"), std::string::npos) << gp;  // relative path
+  EXPECT_NE(gp.find("F_{h,1}"), std::string::npos);  // operator torque is non-zero
+  EXPECT_EQ(gp.find("F_{e,1}"), std::string::npos);  // environment torque is zero throughout
+}
+
+TEST_F(ReportTest, ZeroExternalTorquesAreNotDrawn) {
+  CsvOptions o;
+  o.operator_torque = false;
+  write_csv(root_ / "run", o);
+  const ReportResult res =
+      write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "free");
+  for (const std::string& f : res.figures) expect_png(f);
+  const std::string gp = read_all(root_ / "out" / "plots.gp");
+  EXPECT_EQ(gp.find("F_{h,"), std::string::npos);
+  EXPECT_EQ(gp.find("F_{e,"), std::string::npos);
+  EXPECT_NE(gp.find("F_{m,2}"), std::string::npos);
+}
+
+TEST_F(ReportTest, TwoRunsThreeDofShareOneTablePanelsSideBySide) {
+  write_csv(root_ / "aftc", with_dof(3));
+  write_csv(root_ / "ftc", with_dof(3, 2.0));
+  const fs::path out = root_ / "cmp";
+  const std::vector<RunInput> runs = {
+      {"aftc", (root_ / "aftc").string(), {{"rms_error_late_rad", "0.0123"}, {"bounded", "true"}}},
+      {"ftc", (root_ / "ftc").string(), {{"rms_error_late_rad", "0.0456"}, {"chatter", "9.9"}}}};
+
+  const ReportResult res = write_report(runs, out.string(), "AFTC vs FTC");
+
+  for (const std::string& f : res.figures) expect_png(f);
+  const std::string md = read_all(res.report_md);
+  EXPECT_NE(md.find("| metric | aftc | ftc |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| rms_error_late_rad | 0.0123 | 0.0456 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| bounded | true | - |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| chatter | - | 9.9 |"), std::string::npos) << md;
+  EXPECT_NE(md.find(runs[1].run_dir), std::string::npos);
+
+  const std::string gp = read_all(out / "plots.gp");
+  EXPECT_NE(gp.find("set multiplot layout 3,2"), std::string::npos);  // tracking: joints x runs
+  EXPECT_NE(gp.find("set multiplot layout 2,2"), std::string::npos);  // sides x runs
+  EXPECT_NE(gp.find("set xrange [0:3]"), std::string::npos) << "x range shared by both runs";
+}
+
+TEST_F(ReportTest, RunsWithDifferentDofLeaveEmptyCells) {
+  write_csv(root_ / "two", with_dof(2));
+  write_csv(root_ / "three", with_dof(3));
+  const std::vector<RunInput> runs = {{"two", (root_ / "two").string(), {}},
+                                      {"three", (root_ / "three").string(), {}}};
+  const ReportResult res = write_report(runs, (root_ / "out").string(), "mixed");
+  for (const std::string& f : res.figures) expect_png(f);
+  EXPECT_NE(read_all(root_ / "out" / "plots.gp").find("set multiplot next"), std::string::npos);
+  EXPECT_NE(read_all(res.report_md).find("No metrics were given."), std::string::npos);
+}
+
+TEST_F(ReportTest, LabelsAndTitleWithGnuplotSpecialCharactersAreSafe) {
+  write_csv(root_ / "run", {});
+  const ReportResult res = write_report({{"it's_a {run}|x", (root_ / "run").string(), {}}},
+                                        (root_ / "out").string(), "title with 'quotes' & _");
+  for (const std::string& f : res.figures) expect_png(f);
+  EXPECT_NE(read_all(res.report_md).find("it's_a {run}\\|x"), std::string::npos);
+}
+
+TEST_F(ReportTest, NewlinesAndBackslashesInTextCannotInjectGnuplotCommands) {
+  write_csv(root_ / "run", {});
+  const fs::path out = root_ / "out";
+  const ReportResult res = write_report({{"a\\\nprint 'pwned' \\", (root_ / "run").string(), {}}},
+                                        out.string(), "t\nset output '/dev/null' \\");
+  for (const std::string& f : res.figures) expect_png(f);
+  const std::string gp = read_all(out / "plots.gp");
+  EXPECT_EQ(gp.find("\nprint"), std::string::npos) << gp;
+  EXPECT_EQ(gp.find("\nset output '/dev/null'"), std::string::npos) << gp;
+}
+
+TEST_F(ReportTest, ColumnsAreFoundByNameNotPosition) {
+  // Same data with t moved to the end: the script must reference t by its new column number.
+  write_csv(root_ / "run", {});
+  const fs::path csv = root_ / "run" / "trajectory.csv";
+  std::istringstream in(read_all(csv));
+  std::ostringstream moved;
+  for (std::string line; std::getline(in, line);) {
+    const std::size_t comma = line.find(',');
+    moved << line.substr(comma + 1) << "," << line.substr(0, comma) << "\n";
+  }
+  std::ofstream(csv) << moved.str();
+
+  const ReportResult res =
+      write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "moved");
+  for (const std::string& f : res.figures) expect_png(f);
+  const std::string last = std::to_string(1 + 12 * 2 + 2);  // t is now the last column
+  EXPECT_NE(read_all(root_ / "out" / "plots.gp").find("using " + last + ":"), std::string::npos);
+}
+
+TEST_F(ReportTest, MissingColumnIsNamedWithTheFile) {
+  CsvOptions o;
+  o.drop_column = "es_2";
+  write_csv(root_ / "run", o);
+  const std::string msg = error_of([&] {
+    write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "x");
+  });
+  EXPECT_NE(msg.find("'es_2'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find((root_ / "run" / "trajectory.csv").string()), std::string::npos) << msg;
+  EXPECT_NE(msg.find("missing column"), std::string::npos) << msg;
+}
+
+TEST_F(ReportTest, MissingDelayColumnIsNamed) {
+  CsvOptions o;
+  o.drop_column = "dTs";
+  write_csv(root_ / "run", o);
+  const std::string msg = error_of([&] {
+    write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "x");
+  });
+  EXPECT_NE(msg.find("'dTs'"), std::string::npos) << msg;
+}
+
+TEST_F(ReportTest, MissingRunDirectoryIsNamed) {
+  write_csv(root_ / "good", {});
+  const std::string missing = (root_ / "no_such_run").string();
+  const std::string msg = error_of([&] {
+    write_report({{"good", (root_ / "good").string(), {}}, {"bad", missing, {}}},
+                 (root_ / "out").string(), "x");
+  });
+  EXPECT_NE(msg.find(missing), std::string::npos) << msg;
+  EXPECT_NE(msg.find("does not exist"), std::string::npos) << msg;
+}
+
+TEST_F(ReportTest, MissingTrajectoryFileIsNamed) {
+  fs::create_directories(root_ / "empty_run");
+  const std::string msg = error_of([&] {
+    write_report({{"r", (root_ / "empty_run").string(), {}}}, (root_ / "out").string(), "x");
+  });
+  EXPECT_NE(msg.find((root_ / "empty_run" / "trajectory.csv").string()), std::string::npos) << msg;
+}
+
+TEST_F(ReportTest, NonNumericFieldNamesLineAndColumn) {
+  CsvOptions o;
+  o.field = [](std::size_t row, const std::string& col, double v) {
+    return row == 4 && col == "Fm_1" ? std::string("oops") : std::to_string(v);
+  };
+  write_csv(root_ / "run", o);
+  const std::string msg = error_of([&] {
+    write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "x");
+  });
+  // Data row 4 (0-based) is line 6 of the file.
+  EXPECT_NE(msg.find("trajectory.csv:6: column 'Fm_1' = 'oops' is not a number"), std::string::npos)
+      << msg;
+}
+
+TEST_F(ReportTest, HeaderOnlyCsvIsRejected) {
+  write_csv(root_ / "run", {});
+  const fs::path csv = root_ / "run" / "trajectory.csv";
+  const std::string text = read_all(csv);
+  std::ofstream(csv) << text.substr(0, text.find('\n') + 1);
+  const std::string msg = error_of([&] {
+    write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "x");
+  });
+  EXPECT_NE(msg.find("no data rows"), std::string::npos) << msg;
+}
+
+TEST_F(ReportTest, NoRunsIsAnError) {
+  EXPECT_THROW(write_report({}, (root_ / "out").string(), "x"), std::runtime_error);
+}
+
+TEST_F(ReportTest, GnuplotNotOnPathGivesAClearError) {
+  write_csv(root_ / "run", {});
+  const char* old = std::getenv("PATH");
+  const std::string saved = old ? old : "";
+  ::setenv("PATH", (root_ / "empty_bin").string().c_str(), 1);
+  const std::string msg = error_of([&] {
+    write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "x");
+  });
+  ::setenv("PATH", saved.c_str(), 1);
+  EXPECT_NE(msg.find("cannot run gnuplot"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("PATH"), std::string::npos) << msg;
+}
+
+TEST_F(ReportTest, GnuplotFailureQuotesItsMessage) {
+  // A fake gnuplot that fails the way a broken script would.
+  write_csv(root_ / "run", {});
+  const fs::path bin = root_ / "bin";
+  fs::create_directories(bin);
+  std::ofstream(bin / "gnuplot") << "#!/bin/sh\necho 'line 7: boom' >&2\nexit 1\n";
+  fs::permissions(bin / "gnuplot", fs::perms::owner_all);
+  const char* old = std::getenv("PATH");
+  const std::string saved = old ? old : "";
+  ::setenv("PATH", (bin.string() + ":" + saved).c_str(), 1);
+  const std::string msg = error_of([&] {
+    write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "x");
+  });
+  ::setenv("PATH", saved.c_str(), 1);
+  EXPECT_NE(msg.find("gnuplot failed"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("plots.gp"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("line 7: boom"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("exit status 1"), std::string::npos) << msg;
+}
+
+}  // namespace
+}  // namespace teleop::report

@@ -1,0 +1,81 @@
+// metrics.json definitions on hand-made step sequences.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "json.hpp"
+#include "teleop/sim/metrics.hpp"
+
+namespace teleop::sim {
+namespace {
+
+recording::StepRecord step(double t, double em, double es, double fm, double fs) {
+  recording::StepRecord s;
+  s.resize(1);
+  s.t = t;
+  s.em[0] = em;
+  s.es[0] = es;
+  s.fm[0] = fm;
+  s.fs[0] = fs;
+  s.dtm = 0.1 * t;
+  s.dts = 0.2;
+  return s;
+}
+
+TEST(Metrics, DefinitionsOnAHandMadeRun) {
+  MetricsSettings set;
+  set.late_from_s = 2.0;
+  set.settle_tol_rad = 0.1;
+  set.step_s = 1.0;
+  MetricsAccumulator acc("aftc", set);
+  // t = 0..4: E = 0.5, 0.2, 0.3 (late), 0.05 (late), 0.04 (late); F jumps 0 -> 2 -> 1 ...
+  acc.add(step(0, 0.5, -0.1, 0, 0));
+  acc.add(step(1, 0.1, -0.2, 2, 0));
+  acc.add(step(2, 0.0, 0.3, 1, -1));
+  acc.add(step(3, 0.05, 0.0, 1, -1));
+  acc.add(step(4, -0.04, 0.0, 1, -4));
+  const Metrics m = acc.finish();
+  EXPECT_EQ(m.controller, "aftc");
+  EXPECT_DOUBLE_EQ(m.duration_s, 5.0);
+  EXPECT_NEAR(m.rms_error_late_rad, std::sqrt((0.09 + 0.0025 + 0.0016) / 3.0), 1e-15);
+  EXPECT_DOUBLE_EQ(m.max_error_late_rad, 0.3);
+  ASSERT_TRUE(m.settle_time_s.has_value());
+  EXPECT_DOUBLE_EQ(*m.settle_time_s, 3.0);  // last violation at t = 2
+  EXPECT_DOUBLE_EQ(m.peak_torque_nm, 4.0);
+  // TV: master |2|+|1|+0+0 = 3, slave 0+|1|+0+|3| = 4; 7 over 5 s.
+  EXPECT_DOUBLE_EQ(m.torque_tv_rate_nm_per_s, 7.0 / 5.0);
+  EXPECT_TRUE(m.bounded);
+  EXPECT_DOUBLE_EQ(m.delay_bwd_ms.p50, 200.0);
+  EXPECT_DOUBLE_EQ(m.delay_fwd_ms.max, 400.0);
+}
+
+TEST(Metrics, NeverSettlingIsNullAndNanIsUnbounded) {
+  MetricsSettings set;
+  set.step_s = 1.0;
+  MetricsAccumulator acc("ftc", set);
+  acc.add(step(0, 0.0, 0.0, 0, 0));
+  acc.add(step(1, 0.5, 0.0, 0, 0));
+  acc.add(step(2, std::nan(""), 0.0, 0, 0));
+  const Metrics m = acc.finish();
+  EXPECT_FALSE(m.settle_time_s.has_value());
+  EXPECT_FALSE(m.bounded);
+  const testing::Json j = testing::parse_json(to_json(m));
+  EXPECT_EQ(j["settle_time_s"].type, testing::Json::Type::kNull);
+  EXPECT_FALSE(j["bounded"].b);
+}
+
+TEST(Metrics, JsonHasTheDesignKeys) {
+  MetricsAccumulator acc("aftc", {});
+  acc.add(step(0, 0.01, 0.0, 1, 1));
+  const testing::Json j = testing::parse_json(to_json(acc.finish()));
+  for (const char* key : {"controller", "duration_s", "settle_time_s", "settle_tol_rad",
+                          "rms_error_late_rad", "max_error_late_rad", "late_from_s",
+                          "peak_torque_nm", "torque_tv_rate_nm_per_s", "bounded"}) {
+    EXPECT_TRUE(j.has(key)) << key;
+  }
+  EXPECT_EQ(j["controller"].str, "aftc");
+  EXPECT_EQ(j["settle_time_s"].num(), 0.0);
+}
+
+}  // namespace
+}  // namespace teleop::sim
