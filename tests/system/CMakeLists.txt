@@ -1,1 +1,11 @@
-
+# System tests: the user's commands as real processes, their files read back (label "system").
+include(GoogleTest)
+add_executable(test_sim_cases test_sim_cases.cpp)
+target_link_libraries(test_sim_cases PRIVATE teleop::test_support GTest::gtest_main teleop::warnings)
+target_compile_definitions(test_sim_cases PRIVATE
+  TELEOP_SIM_BIN="$<TARGET_FILE:teleop-sim>"
+  TELEOP_BOUNDS_BIN="$<TARGET_FILE:teleop-bounds>"
+  TELEOP_REPORT_BIN="$<TARGET_FILE:teleop-report>")
+add_dependencies(test_sim_cases teleop-sim teleop-bounds teleop-report)
+gtest_discover_tests(test_sim_cases DISCOVERY_MODE PRE_TEST
+  PROPERTIES LABELS system TIMEOUT 300)

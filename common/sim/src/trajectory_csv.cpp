@@ -1,6 +1,7 @@
 // trajectory.csv writer.
 #include "teleop/sim/trajectory_csv.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
@@ -28,12 +29,23 @@ TrajectoryCsv::~TrajectoryCsv() { close(); }
 
 void TrajectoryCsv::add(const recording::StepRecord& s) {
   if (count_++ % decimation_ != 0 || !f_) return;
-  std::fprintf(f_, "%.6f", s.t);
+  // std::to_chars: the shortest exact digits, several times faster than printf.
+  char buf[1024];
+  char* p = buf;
+  char* const end = buf + sizeof buf;
+  p = std::to_chars(p, end, s.t, std::chars_format::fixed, 6).ptr;
+  auto put = [&](double v) {
+    *p++ = ',';
+    p = std::to_chars(p, end, v, std::chars_format::general, 9).ptr;
+  };
   for (const std::vector<double>* v : {&s.qm, &s.qs, &s.dqm, &s.dqs, &s.em, &s.es, &s.sm, &s.ss,
                                        &s.fm, &s.fs, &s.fh, &s.fe}) {
-    for (int j = 0; j < dof_; ++j) std::fprintf(f_, ",%.9g", (*v)[static_cast<size_t>(j)]);
+    for (int j = 0; j < dof_; ++j) put((*v)[static_cast<size_t>(j)]);
   }
-  std::fprintf(f_, ",%.9g,%.9g\n", s.dtm, s.dts);
+  put(s.dtm);
+  put(s.dts);
+  *p++ = '\n';
+  std::fwrite(buf, 1, static_cast<size_t>(p - buf), f_);
 }
 
 void TrajectoryCsv::close() {

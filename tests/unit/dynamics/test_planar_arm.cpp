@@ -38,6 +38,14 @@ TEST(PlanarArm2, MatchesTheSpecClosedForms) {
     EXPECT_TRUE(arm.inertia(q).isApprox(M, 1e-12));
     EXPECT_TRUE((arm.coriolis(q, dq) - C).norm() < 1e-12) << arm.coriolis(q, dq) << "\n" << C;
     EXPECT_TRUE(arm.gravity(q).isApprox(g, 1e-12));
+    // terms() takes the closed form for N = 2; it must agree with the general sums.
+    PlanarArm<2>::Terms fast, general;
+    arm.terms(q, dq, fast);
+    arm.terms_general(q, dq, general);
+    EXPECT_LT((fast.M - M).norm(), 1e-12);
+    EXPECT_LT((fast.C - C).norm(), 1e-12);
+    EXPECT_LT((fast.g - g).norm(), 1e-12);
+    EXPECT_LT((general.M - M).norm() + (general.C - C).norm() + (general.g - g).norm(), 1e-11);
   }
 }
 

@@ -68,18 +68,19 @@ class Aftc {
     X_ << in.q, in.dq, in.ddq;
     chebyshev_basis(X_, p_.cheb_order, p_.input_scale, basis_);
 
-    M0_ = nominal_.inertia(in.q);
-    C0_ = nominal_.coriolis(in.q, in.dq);
+    nominal_.terms(in.q, in.dq, terms_);
+    const MatN& M0 = terms_.M;
+    const MatN& C0 = terms_.C;
     for (int l = 0; l < N; ++l) {
       reach_(l) = p_.c1 * sig_smooth(out.S(l), p_.p3, p_.phi) +
                   p_.c2 * sig_smooth(out.S(l), p_.p4, p_.phi);  // section 5.5
     }
     // eq. (25)-(27): F = M0 ddq_remote + C0 dq - a2 M0 Psi de - reach - W^T theta - C0 S - a1 M0 de.
-    out.F.noalias() = M0_ * (in.ddq_remote - p_.a2 * out.psi.cwiseProduct(out.de) - p_.a1 * out.de);
-    out.F.noalias() += C0_ * (in.dq - out.S);
+    out.F.noalias() = M0 * (in.ddq_remote - p_.a2 * out.psi.cwiseProduct(out.de) - p_.a1 * out.de);
+    out.F.noalias() += C0 * (in.dq - out.S);
     out.F.noalias() -= weights_.transpose() * basis_;
     out.F -= reach_;
-    if (p_.gravity_ff) out.F += nominal_.gravity(in.q);  // section 5.7, optional
+    if (p_.gravity_ff) out.F += terms_.g;  // section 5.7, optional
     if (p_.torque_limit > 0.0) out.F = out.F.cwiseMax(-p_.torque_limit).cwiseMin(p_.torque_limit);
 
     // eq. (29): dW/dt = gamma (theta S^T - mu W), forward Euler.
@@ -100,7 +101,7 @@ class Aftc {
   Eigen::Matrix<double, 3 * N, 1> X_;
   Basis basis_;
   Weights weights_;
-  MatN M0_, C0_;
+  typename dynamics::PlanarArm<N>::Terms terms_;  // M0, C0, g0 at the current state
   VecN reach_;
 };
 

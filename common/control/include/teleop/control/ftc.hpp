@@ -45,9 +45,11 @@ class Ftc {
              p_.K * out.S(l) - p_.eta * std::tanh(out.S(l) / p_.phi);
     }
     // eq. (54)-(55): F = M0 v + C0 dq + g0.
-    out.F.noalias() = nominal_.inertia(in.q) * v;
-    out.F.noalias() += nominal_.coriolis(in.q, in.dq) * in.dq;
-    out.F += nominal_.gravity(in.q);
+    typename dynamics::PlanarArm<N>::Terms nom;
+    nominal_.terms(in.q, in.dq, nom);
+    out.F.noalias() = nom.M * v;
+    out.F.noalias() += nom.C * in.dq;
+    out.F += nom.g;
     if (p_.torque_limit > 0.0) out.F = out.F.cwiseMax(-p_.torque_limit).cwiseMin(p_.torque_limit);
   }
 

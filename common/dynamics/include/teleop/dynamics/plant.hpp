@@ -58,8 +58,10 @@ class Plant {
   /// Writes q'' and the contact joint torque J^T F_cart (zero without contact).
   void accelerations(double t, const VecN& q, const VecN& dq, const VecN& tau, const Contact& contact,
                      VecN& ddq, VecN& f_contact) const noexcept {
-    MatN A = arm_.inertia(q);
-    VecN rhs = tau + disturbance_.at(t) - arm_.coriolis(q, dq) * dq - arm_.gravity(q);
+    typename PlanarArm<N>::Terms terms;
+    arm_.terms(q, dq, terms);
+    MatN& A = terms.M;
+    VecN rhs = tau + disturbance_.at(t) - terms.C * dq - terms.g;
     if (!contact.active) {
       ddq = A.llt().solve(rhs);
       f_contact.setZero();

@@ -1,0 +1,230 @@
+// The paper's cases through teleop-sim as a user runs it: exit codes, metrics.json, determinism,
+// bad input, teleop-bounds and teleop-report on the outputs.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "json.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using teleop::testing::Json;
+
+const std::string kScenarios = TELEOP_SOURCE_DIR "/deploy/scenarios/";
+const fs::path kOut = fs::path(TELEOP_BINARY_DIR) / "test-out" / "system";
+
+struct CommandResult {
+  int exit_code;
+  std::string output;  // stdout + stderr
+};
+
+CommandResult run(const std::string& cmd) {
+  std::string full = "timeout 120 " + cmd + " 2>&1";
+  CommandResult r{-1, ""};
+  FILE* p = popen(full.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Runs teleop-sim and returns its metrics.json.
+Json simulate(const std::string& scenario, const std::string& controller, const std::string& name,
+              const std::string& extra = "") {
+  const fs::path dir = kOut / name;
+  fs::remove_all(dir);
+  const CommandResult r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + kScenarios + scenario +
+                    " --controller " + controller + " --out " + dir.string() + " " + extra);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  return teleop::testing::read_json_file((dir / "metrics.json").string());
+}
+
+// Largest |e| over joints and sides in trajectory.csv rows with t0 <= t <= t1; NaN if any is NaN.
+double max_error_between(const std::string& name, double t0, double t1) {
+  std::ifstream in(kOut / name / "trajectory.csv");
+  std::string line;
+  std::getline(in, line);
+  std::vector<int> cols;
+  {
+    std::stringstream h(line);
+    std::string cell;
+    for (int c = 0; std::getline(h, cell, ','); ++c) {
+      if (cell.rfind("em_", 0) == 0 || cell.rfind("es_", 0) == 0) cols.push_back(c);
+    }
+  }
+  double worst = 0.0;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream row(line);
+    std::string cell;
+    while (std::getline(row, cell, ',')) v.push_back(std::strtod(cell.c_str(), nullptr));
+    if (v[0] < t0 || v[0] > t1) continue;
+    for (int c : cols) {
+      if (std::isnan(v[c])) return NAN;
+      worst = std::max(worst, std::abs(v[c]));
+    }
+  }
+  return worst;
+}
+
+TEST(Case1, AftcConvergesAndFtcChattersMore) {
+  const Json a = simulate("case1_free_motion.pbtxt", "aftc", "case1-aftc", "--seed 1");
+  const Json f = simulate("case1_free_motion.pbtxt", "ftc", "case1-ftc", "--seed 1");
+  EXPECT_TRUE(a["bounded"].b);
+  EXPECT_TRUE(f["bounded"].b);
+  EXPECT_EQ(a["controller"].str, "aftc");
+  EXPECT_DOUBLE_EQ(a["late_from_s"].num(), 10.0);
+  EXPECT_DOUBLE_EQ(a["duration_s"].num(), 30.0);
+  EXPECT_LE(a["rms_error_late_rad"].num(), 0.03);
+  EXPECT_GE(f["torque_tv_rate_nm_per_s"].num(), 3.0 * a["torque_tv_rate_nm_per_s"].num());
+  // The run really had the paper's jitter: delays around 0.7 s and 0.6 s with spread.
+  EXPECT_GT(a["delay_fwd_ms"]["p99"].num(), a["delay_fwd_ms"]["p50"].num() + 200);
+  EXPECT_NEAR(a["delay_fwd_ms"]["p50"].num(), 700, 60);
+  EXPECT_NEAR(a["delay_bwd_ms"]["p50"].num(), 600, 60);
+}
+
+TEST(Case2, BoundedWhileTheOperatorPushesAndReconvergesAfter) {
+  for (const char* c : {"aftc", "ftc"}) {
+    const std::string name = std::string("case2-") + c;
+    const Json m = simulate("case2_human_operator.pbtxt", c, name);
+    EXPECT_TRUE(m["bounded"].b) << c;
+    const double during = max_error_between(name, 15.0, 25.0);
+    EXPECT_LT(during, 1.0) << c << ": error while the operator pushes";
+    if (std::string(c) == "aftc") {
+      EXPECT_DOUBLE_EQ(m["late_from_s"].num(), 30.0);  // 5 s after the release at 25 s
+      EXPECT_LE(m["rms_error_late_rad"].num(), 0.03);
+    }
+  }
+}
+
+TEST(Case3, BoundedThroughBothContactsAndAftcBeatsFtc) {
+  const Json a = simulate("case3_environment_contact.pbtxt", "aftc", "case3-aftc");
+  const Json f = simulate("case3_environment_contact.pbtxt", "ftc", "case3-ftc");
+  EXPECT_TRUE(a["bounded"].b);
+  EXPECT_TRUE(f["bounded"].b);
+  EXPECT_LT(max_error_between("case3-aftc", 2.0, 8.0), 1.0);    // passive contact
+  EXPECT_LT(max_error_between("case3-aftc", 40.0, 48.0), 0.2);  // non-passive contact
+  EXPECT_LT(a["rms_error_late_rad"].num(), f["rms_error_late_rad"].num());
+}
+
+TEST(Experiment3Dof, SlaveFollowsTheOperatedMaster) {
+  const Json a = simulate("experiment_3dof.pbtxt", "aftc", "exp3-aftc");
+  EXPECT_TRUE(a["bounded"].b);
+  EXPECT_LT(a["max_error_late_rad"].num(), 0.3);
+}
+
+TEST(Determinism, SameScenarioAndSeedGiveIdenticalBytes) {
+  simulate("case1_free_motion.pbtxt", "aftc", "det-a", "--seed 5");
+  simulate("case1_free_motion.pbtxt", "aftc", "det-b", "--seed 5");
+  simulate("case1_free_motion.pbtxt", "aftc", "det-c", "--seed 6");
+  for (const char* f : {"trajectory.csv", "metrics.json", "recording.pb"}) {
+    EXPECT_EQ(slurp(kOut / "det-a" / f), slurp(kOut / "det-b" / f)) << f;
+  }
+  EXPECT_NE(slurp(kOut / "det-a" / "trajectory.csv"), slurp(kOut / "det-c" / "trajectory.csv"));
+}
+
+TEST(TrajectoryCsv, HeaderAndRowSpacing) {
+  simulate("case1_free_motion.pbtxt", "aftc", "csv");
+  std::ifstream in(kOut / "csv" / "trajectory.csv");
+  std::string header, r0, r1;
+  std::getline(in, header);
+  std::getline(in, r0);
+  std::getline(in, r1);
+  EXPECT_EQ(header,
+            "t,qm_1,qm_2,qs_1,qs_2,dqm_1,dqm_2,dqs_1,dqs_2,em_1,em_2,es_1,es_2,Sm_1,Sm_2,Ss_1,Ss_2,"
+            "Fm_1,Fm_2,Fs_1,Fs_2,Fh_1,Fh_2,Fe_1,Fe_2,dTm,dTs");
+  EXPECT_EQ(r0.substr(0, 9), "0.000000,");
+  EXPECT_EQ(r1.substr(0, 9), "0.010000,");
+  int rows = 2;
+  std::string line;
+  while (std::getline(in, line)) ++rows;
+  EXPECT_EQ(rows, 3000);
+}
+
+TEST(BadInput, ConfigProblemsExitTwoWithOneLineEach) {
+  const fs::path bad = kOut / "bad.pbtxt";
+  fs::create_directories(kOut);
+  std::string text = slurp(kScenarios + "case1_free_motion.pbtxt");
+  text.replace(text.find("dof: 2"), 6, "dof: 2\nmetrics { late_from_s: -1 }");
+  text.replace(text.find("metrics { late_from_s: 10 settle_tol_rad: 0.02 }"), 48, "");
+  text.replace(text.find("q0_rad: [0, 0]"), 14, "q0_rad: [0]");
+  std::ofstream(bad) << text;
+  CommandResult r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + bad.string() + " --out " +
+              (kOut / "bad").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("slave.q0_rad: has 1 values, expected 2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("metrics.late_from_s = -1"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(kOut / "bad" / "metrics.json"));
+
+  r = run(std::string(TELEOP_SIM_BIN) + " --scenario /nonexistent.pbtxt");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("/nonexistent.pbtxt: cannot open"), std::string::npos) << r.output;
+
+  r = run(std::string(TELEOP_SIM_BIN) + " --scenario x --controller pid");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  r = run(std::string(TELEOP_SIM_BIN) + " --help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--scenario"), std::string::npos);
+}
+
+TEST(Bounds, JsonHasTheSpecValuesForTheDefaults) {
+  const CommandResult r = run(std::string(TELEOP_BOUNDS_BIN) + " --scenario " + kScenarios +
+                    "case1_free_motion.pbtxt --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Json j = teleop::testing::parse_json(r.output);
+  EXPECT_NEAR(j["T1_literal_s"].num(), 4.359563, 1e-6);
+  EXPECT_NEAR(j["T1_consistent_s"].num(), 6.836430, 1e-6);
+  EXPECT_NEAR(j["T2_literal_s"].num(), 8.939601, 1e-6);
+  EXPECT_NEAR(j["T2_corrected_s"].num(), 64.898156, 1e-6);
+  EXPECT_NEAR(j["T2_rederived_s"].num(), 12.730229, 1e-6);
+  EXPECT_NEAR(j["T_total_s"]["literal48+corrected52"].num(), 69.26, 0.005);
+  EXPECT_NEAR(j["T_total_s"]["literal48+rederived52"].num(), 17.09, 0.005);
+  EXPECT_NEAR(j["T_exact_s"]["0.01"].num(), 1.316245, 1e-6);
+  EXPECT_NEAR(j["T_exact_s"]["pi/6"].num(), 5.558392, 1e-6);
+  EXPECT_NEAR(j["T_exact_s"]["1"].num(), 6.539588, 1e-6);
+  EXPECT_NEAR(j["T_exact_s"]["3"].num(), 7.895158, 1e-6);
+  EXPECT_NEAR(j["T_exact_s"]["inf"].num(), 9.375355, 1e-6);
+}
+
+TEST(Report, FiguresMetricsAndMarkdownFromTwoRuns) {
+  simulate("case1_free_motion.pbtxt", "aftc", "rep-aftc");
+  simulate("case1_free_motion.pbtxt", "ftc", "rep-ftc");
+  const fs::path out = kOut / "report";
+  fs::remove_all(out);
+  const CommandResult r = run(std::string(TELEOP_REPORT_BIN) + " " + (kOut / "rep-aftc").string() + " " +
+                    (kOut / "rep-ftc").string() + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* png : {"position_errors.png", "velocities.png", "torques.png", "tracking.png",
+                          "delays.png"}) {
+    const std::string bytes = slurp(out / png);
+    ASSERT_GT(bytes.size(), 10000u) << png;
+    EXPECT_EQ(bytes.substr(1, 3), "PNG") << png;
+  }
+  // The report recomputes the metrics from the recording with the simulator's code: same bytes.
+  EXPECT_EQ(slurp(out / "aftc" / "metrics.json"), slurp(kOut / "rep-aftc" / "metrics.json"));
+  EXPECT_EQ(slurp(out / "ftc" / "trajectory.csv"), slurp(kOut / "rep-ftc" / "trajectory.csv"));
+  const std::string md = slurp(out / "report.md");
+  EXPECT_NE(md.find("rms_error_late_rad"), std::string::npos);
+  EXPECT_NE(md.find("tracking.png"), std::string::npos);
+
+  const CommandResult bad = run(std::string(TELEOP_REPORT_BIN) + " /nonexistent --out " + out.string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("/nonexistent: no recording.pb"), std::string::npos) << bad.output;
+}
+
+}  // namespace
