@@ -147,7 +147,7 @@ TEST(TrajectoryCsv, HeaderAndRowSpacing) {
   std::getline(in, r1);
   EXPECT_EQ(header,
             "t,qm_1,qm_2,qs_1,qs_2,dqm_1,dqm_2,dqs_1,dqs_2,em_1,em_2,es_1,es_2,Sm_1,Sm_2,Ss_1,Ss_2,"
-            "Fm_1,Fm_2,Fs_1,Fs_2,Fh_1,Fh_2,Fe_1,Fe_2,dTm,dTs");
+            "Fm_1,Fm_2,Fs_1,Fs_2,Fh_1,Fh_2,Fe_1,Fe_2,dTm,dTs,dem_1,dem_2,des_1,des_2");
   EXPECT_EQ(r0.substr(0, 9), "0.000000,");
   EXPECT_EQ(r1.substr(0, 9), "0.010000,");
   int rows = 2;
@@ -209,8 +209,8 @@ TEST(Report, FiguresMetricsAndMarkdownFromTwoRuns) {
   const CommandResult r = run(std::string(TELEOP_REPORT_BIN) + " " + (kOut / "rep-aftc").string() + " " +
                     (kOut / "rep-ftc").string() + " --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* png : {"position_errors.png", "velocities.png", "torques.png", "tracking.png",
-                          "delays.png"}) {
+  for (const char* png : {"position_errors.png", "velocity_errors.png", "velocities.png",
+                          "torques.png", "tracking.png", "delays.png"}) {
     const std::string bytes = slurp(out / png);
     ASSERT_GT(bytes.size(), 10000u) << png;
     EXPECT_EQ(bytes.substr(1, 3), "PNG") << png;

@@ -685,6 +685,14 @@ ReportResult write_report(const std::vector<RunInput>& runs, const std::string& 
   std::vector<Figure> figs;
   figs.push_back(per_side_figure(runs, trs, "position_errors.png", "Position errors e_m, e_s", "e",
                                  "e", "rad"));
+  // Velocity errors (the controller's e-dot) are optional columns dem_*, des_* after dTs.
+  bool all_have_de = true;
+  for (const Trajectory& tr : trs) all_have_de = all_have_de && tr.index.count("dem_1") != 0;
+  if (all_have_de) {
+    figs.push_back(per_side_figure(runs, trs, "velocity_errors.png",
+                                   "Velocity errors de_m, de_s (as the controllers used them)",
+                                   "de", "de", "rad/s"));
+  }
   figs.push_back(per_side_figure(runs, trs, "velocities.png", "Joint velocities dq_m, dq_s", "dq",
                                  "dq", "rad/s"));
   figs.push_back(torques_figure(runs, trs));

@@ -21,7 +21,12 @@ TrajectoryCsv::TrajectoryCsv(const std::string& path, int dof, long decimation)
   for (const char* name : {"qm", "qs", "dqm", "dqs", "em", "es", "Sm", "Ss", "Fm", "Fs", "Fh", "Fe"}) {
     for (int j = 1; j <= dof; ++j) h += std::string(",") + name + "_" + std::to_string(j);
   }
-  h += ",dTm,dTs\n";
+  h += ",dTm,dTs";
+  // Beyond the fixed columns: the velocity errors the controllers used.
+  for (const char* name : {"dem", "des"}) {
+    for (int j = 1; j <= dof; ++j) h += std::string(",") + name + "_" + std::to_string(j);
+  }
+  h += "\n";
   std::fputs(h.c_str(), f_);
 }
 
@@ -44,6 +49,9 @@ void TrajectoryCsv::add(const recording::StepRecord& s) {
   }
   put(s.dtm);
   put(s.dts);
+  for (const std::vector<double>* v : {&s.dem, &s.des}) {
+    for (int j = 0; j < dof_; ++j) put((*v)[static_cast<size_t>(j)]);
+  }
   *p++ = '\n';
   std::fwrite(buf, 1, static_cast<size_t>(p - buf), f_);
 }

@@ -1,5 +1,6 @@
 // trajectory.csv: one row every log period with the columns the issue fixes
-// (t, qm_*, qs_*, dqm_*, dqs_*, em_*, es_*, Sm_*, Ss_*, Fm_*, Fs_*, Fh_*, Fe_*, dTm, dTs).
+// (t, qm_*, qs_*, dqm_*, dqs_*, em_*, es_*, Sm_*, Ss_*, Fm_*, Fs_*, Fh_*, Fe_*, dTm, dTs), then the
+// velocity errors dem_*, des_*.
 #pragma once
 
 #include <cstdio>
