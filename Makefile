@@ -2,6 +2,7 @@
 # the only command needed.
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
+MAKEFLAGS += --no-print-directory
 CTEST_ARGS ?=
 
 .PHONY: all bootstrap configure build test demo bench format clean
