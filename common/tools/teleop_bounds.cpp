@@ -1,8 +1,7 @@
 // teleop-bounds: the settling-time bounds of spec section 10 for a scenario's AFTC gains.
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
-
-#include <CLI/CLI.hpp>
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/control/bounds.hpp"
@@ -28,7 +27,8 @@ double lambda_max(const teleop::config::ArmConfig& a, int dof) {
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "teleop-bounds: evaluates the AFTC settling-time bounds (spec section 10: T1 of eq. 48, T2 of\n"
+      "teleop-bounds: evaluates the AFTC settling-time bounds (spec section 10: T1 of eq. 48, T2 "
+      "of\n"
       "eq. 52 in three readings, eq. 53 and the exact T(x0)) for a scenario's gains and nominal\n"
       "arms (lambda_max(M0) is found over the configuration space)."};
   std::string scenario_path;
@@ -67,7 +67,8 @@ int main(int argc, char** argv) {
         std::printf("exact T(x0 = %-4s) %.6f s   literal (53) %.6f s\n",
                     teleop::control::kReportX0[k].key, t.t_exact_s[k], t.t2_hat_literal_s[k]);
       }
-      for (const teleop::Problem& p : r.problems) std::printf("problem: %s\n", p.to_string().c_str());
+      for (const teleop::Problem& p : r.problems)
+        std::printf("problem: %s\n", p.to_string().c_str());
     }
     return 0;
   } catch (const teleop::ConfigError& e) {

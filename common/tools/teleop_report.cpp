@@ -1,9 +1,8 @@
 // teleop-report: recordings -> trajectory.csv, metrics.json, the paper's figures, report.md.
+#include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iostream>
 #include <set>
-
-#include <CLI/CLI.hpp>
 
 #include "teleop/recording/recording.hpp"
 #include "teleop/report/report.hpp"
@@ -39,7 +38,8 @@ int main(int argc, char** argv) {
     std::vector<teleop::report::RunInput> inputs;
     std::set<std::string> labels;
     for (const std::string& dir : runs) {
-      const teleop::recording::Contents c = teleop::recording::read((fs::path(dir) / "recording.pb").string());
+      const teleop::recording::Contents c =
+          teleop::recording::read((fs::path(dir) / "recording.pb").string());
       if (c.truncated) {
         std::cerr << "teleop-report: " << dir << ": recording truncated after " << c.steps.size()
                   << " steps (the run did not end cleanly); reporting what was recorded\n";
@@ -53,11 +53,12 @@ int main(int argc, char** argv) {
       labels.insert(label);
       const fs::path run_out = fs::path(out_dir) / label;
       fs::create_directories(run_out);
-      teleop::sim::TrajectoryCsv csv((run_out / "trajectory.csv").string(), c.header.dof,
-                                     teleop::sim::decimation_for(c.header.log_period_s, c.header.step_s));
-      teleop::sim::MetricsAccumulator acc(c.header.controller,
-                                          {c.header.late_from_s, c.header.settle_tol_rad,
-                                           c.header.bound_limit, c.header.step_s});
+      teleop::sim::TrajectoryCsv csv(
+          (run_out / "trajectory.csv").string(), c.header.dof,
+          teleop::sim::decimation_for(c.header.log_period_s, c.header.step_s));
+      teleop::sim::MetricsAccumulator acc(
+          c.header.controller,
+          {c.header.late_from_s, c.header.settle_tol_rad, c.header.bound_limit, c.header.step_s});
       for (const teleop::recording::StepRecord& s : c.steps) {
         csv.add(s);
         acc.add(s);

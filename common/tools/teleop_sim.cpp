@@ -1,15 +1,21 @@
 // teleop-sim: both sides in one process, faster than real time, deterministic for a seed.
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 
-#include <CLI/CLI.hpp>
-
 #include "teleop/config/scenario.hpp"
 #include "teleop/sim/sim.hpp"
+
+namespace {
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -19,8 +25,7 @@ int main(int argc, char** argv) {
   std::string scenario_path, controller_text, out_dir;
   std::uint64_t seed = 0;
   bool quiet = false;
-  app.add_option("--scenario", scenario_path, "scenario file (Protobuf text format)")
-      ->required();
+  app.add_option("--scenario", scenario_path, "scenario file (Protobuf text format)")->required();
   app.add_option("--controller", controller_text, "aftc or ftc (default: the scenario's)")
       ->check(CLI::IsMember({"aftc", "ftc"}));
   auto* seed_opt = app.add_option("--seed", seed, "network noise seed (forward N, backward N+1)");
@@ -42,6 +47,9 @@ int main(int argc, char** argv) {
     }
     teleop::sim::SimOptions opt;
     opt.out_dir = out_dir;
+    opt.stop = &g_stop;
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
     if (*seed_opt) opt.seed = seed;
     const bool tty = isatty(STDERR_FILENO) != 0;
     const auto start = std::chrono::steady_clock::now();
@@ -62,16 +70,18 @@ int main(int argc, char** argv) {
     if (!quiet) {
       const teleop::sim::Metrics& m = r.metrics;
       std::fprintf(stderr,
-                   "%steleop-sim: %s %s, %.1f s simulated in %.3f s (%.0fx real time)\n"
+                   "%steleop-sim: %s %s, %.1f s simulated in %.3f s (%.0fx real time)%s\n"
                    "  bounded %s, rms_error_late %.4g rad (t >= %g s), max_error_late %.4g rad, "
                    "peak torque %.4g N m, torque TV %.4g N m/s\n"
                    "  wrote %s\n",
                    tty ? "\r" : "", sc.name.empty() ? scenario_path.c_str() : sc.name.c_str(),
                    teleop::config::to_string(sc.controller), m.duration_s, r.wall_s,
-                   r.wall_s > 0 ? m.duration_s / r.wall_s : 0.0, m.bounded ? "yes" : "NO",
+                   r.wall_s > 0 ? m.duration_s / r.wall_s : 0.0,
+                   r.interrupted ? ", INTERRUPTED by a signal" : "", m.bounded ? "yes" : "NO",
                    m.rms_error_late_rad, m.late_from_s, m.max_error_late_rad, m.peak_torque_nm,
                    m.torque_tv_rate_nm_per_s, out_dir.c_str());
     }
+    if (r.interrupted) return 130;  // the summary said so; the outputs hold the steps run
     return r.metrics.bounded ? 0 : 1;
   } catch (const teleop::ConfigError& e) {
     std::cerr << e.what() << "\n";

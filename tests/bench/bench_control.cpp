@@ -28,8 +28,12 @@ template <int N>
 control::ControllerInput<N> input() {
   control::ControllerInput<N> in;
   for (int k = 0; k < N; ++k) {
-    in.q(k) = 0.3 - 0.1 * k; in.dq(k) = 0.2; in.ddq(k) = -0.4;
-    in.q_remote(k) = 0.1 * k; in.dq_remote(k) = -0.1; in.ddq_remote(k) = 0.3;
+    in.q(k) = 0.3 - 0.1 * k;
+    in.dq(k) = 0.2;
+    in.ddq(k) = -0.4;
+    in.q_remote(k) = 0.1 * k;
+    in.dq_remote(k) = -0.1;
+    in.ddq_remote(k) = 0.3;
   }
   return in;
 }

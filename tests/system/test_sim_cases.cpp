@@ -48,8 +48,9 @@ Json simulate(const std::string& scenario, const std::string& controller, const 
               const std::string& extra = "") {
   const fs::path dir = kOut / name;
   fs::remove_all(dir);
-  const CommandResult r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + kScenarios + scenario +
-                    " --controller " + controller + " --out " + dir.string() + " " + extra);
+  const CommandResult r =
+      run(std::string(TELEOP_SIM_BIN) + " --scenario " + kScenarios + scenario + " --controller " +
+          controller + " --out " + dir.string() + " " + extra);
   EXPECT_EQ(r.exit_code, 0) << r.output;
   return teleop::testing::read_json_file((dir / "metrics.json").string());
 }
@@ -165,7 +166,7 @@ TEST(BadInput, ConfigProblemsExitTwoWithOneLineEach) {
   text.replace(text.find("q0_rad: [0, 0]"), 14, "q0_rad: [0]");
   std::ofstream(bad) << text;
   CommandResult r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + bad.string() + " --out " +
-              (kOut / "bad").string());
+                        (kOut / "bad").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("slave.q0_rad: has 1 values, expected 2"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("metrics.late_from_s = -1"), std::string::npos) << r.output;
@@ -184,7 +185,7 @@ TEST(BadInput, ConfigProblemsExitTwoWithOneLineEach) {
 
 TEST(Bounds, JsonHasTheSpecValuesForTheDefaults) {
   const CommandResult r = run(std::string(TELEOP_BOUNDS_BIN) + " --scenario " + kScenarios +
-                    "case1_free_motion.pbtxt --json");
+                              "case1_free_motion.pbtxt --json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const Json j = teleop::testing::parse_json(r.output);
   EXPECT_NEAR(j["T1_literal_s"].num(), 4.359563, 1e-6);
@@ -206,8 +207,8 @@ TEST(Report, FiguresMetricsAndMarkdownFromTwoRuns) {
   simulate("case1_free_motion.pbtxt", "ftc", "rep-ftc");
   const fs::path out = kOut / "report";
   fs::remove_all(out);
-  const CommandResult r = run(std::string(TELEOP_REPORT_BIN) + " " + (kOut / "rep-aftc").string() + " " +
-                    (kOut / "rep-ftc").string() + " --out " + out.string());
+  const CommandResult r = run(std::string(TELEOP_REPORT_BIN) + " " + (kOut / "rep-aftc").string() +
+                              " " + (kOut / "rep-ftc").string() + " --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* png : {"position_errors.png", "velocity_errors.png", "velocities.png",
                           "torques.png", "tracking.png", "delays.png"}) {
@@ -222,9 +223,39 @@ TEST(Report, FiguresMetricsAndMarkdownFromTwoRuns) {
   EXPECT_NE(md.find("rms_error_late_rad"), std::string::npos);
   EXPECT_NE(md.find("tracking.png"), std::string::npos);
 
-  const CommandResult bad = run(std::string(TELEOP_REPORT_BIN) + " /nonexistent --out " + out.string());
+  const CommandResult bad =
+      run(std::string(TELEOP_REPORT_BIN) + " /nonexistent --out " + out.string());
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("/nonexistent: no recording.pb"), std::string::npos) << bad.output;
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Signals, SigtermStopsCleanlyWithCompleteOutputs) {
+  // A 3000 s scenario takes several seconds; SIGTERM after 0.4 s must end it with exit 130 and
+  // complete files (the recording's footer, metrics.json for the steps run).
+  fs::create_directories(kOut);
+  std::string text = slurp(kScenarios + "case1_free_motion.pbtxt");
+  text.replace(text.find("duration_s: 30"), 14, "duration_s: 3000");
+  const fs::path scenario = kOut / "long.pbtxt";
+  std::ofstream(scenario) << text;
+  const fs::path dir = kOut / "sigterm";
+  fs::remove_all(dir);
+  const CommandResult r =
+      run("timeout --preserve-status -s TERM 0.4 " + std::string(TELEOP_SIM_BIN) + " --scenario " +
+          scenario.string() + " --out " + dir.string());
+  EXPECT_EQ(r.exit_code, 130) << r.output;
+  EXPECT_NE(r.output.find("INTERRUPTED by a signal"), std::string::npos) << r.output;
+  const Json m = teleop::testing::read_json_file((dir / "metrics.json").string());
+  EXPECT_GT(m["duration_s"].num(), 1.0);
+  EXPECT_LT(m["duration_s"].num(), 3000.0);
+  // teleop-report reads it back as complete (it would warn about a truncated tail).
+  const CommandResult rep = run(std::string(TELEOP_REPORT_BIN) + " " + dir.string() + " --out " +
+                                (kOut / "sigterm-report").string());
+  EXPECT_EQ(rep.exit_code, 0) << rep.output;
+  EXPECT_EQ(rep.output.find("truncated"), std::string::npos) << rep.output;
 }
 
 }  // namespace

@@ -1,11 +1,11 @@
 // Scenario loader: Protobuf text format -> validated plain structs, every problem reported at once.
 #include "teleop/config/scenario.hpp"
 
-#include <fstream>
-#include <sstream>
-
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
+
+#include <fstream>
+#include <sstream>
 
 #include "scenario.pb.h"
 
@@ -83,18 +83,35 @@ ArmConfig to_arm(const pb::Arm& a, int dof, Problems& pr, const std::string& pat
 
 control::AftcParams to_aftc(const pb::AftcGains& g) {
   control::AftcParams p;
-  p.a1 = g.a1(); p.a2 = g.a2(); p.b1 = g.b1(); p.b2 = g.b2();
-  p.p1 = g.p1(); p.p2 = g.p2(); p.k1 = g.k1(); p.delta = g.delta();
-  p.c1 = g.c1(); p.c2 = g.c2(); p.p3 = g.p3(); p.p4 = g.p4();
-  p.phi = g.phi(); p.gamma = g.gamma(); p.mu = g.mu();
-  p.cheb_order = g.cheb_order(); p.input_scale = g.input_scale();
-  p.gravity_ff = g.gravity_ff(); p.torque_limit = g.torque_limit_nm();
+  p.a1 = g.a1();
+  p.a2 = g.a2();
+  p.b1 = g.b1();
+  p.b2 = g.b2();
+  p.p1 = g.p1();
+  p.p2 = g.p2();
+  p.k1 = g.k1();
+  p.delta = g.delta();
+  p.c1 = g.c1();
+  p.c2 = g.c2();
+  p.p3 = g.p3();
+  p.p4 = g.p4();
+  p.phi = g.phi();
+  p.gamma = g.gamma();
+  p.mu = g.mu();
+  p.cheb_order = g.cheb_order();
+  p.input_scale = g.input_scale();
+  p.gravity_ff = g.gravity_ff();
+  p.torque_limit = g.torque_limit_nm();
   return p;
 }
 
 control::FtcParams to_ftc(const pb::FtcGains& g) {
   control::FtcParams p;
-  p.beta = g.beta(); p.gamma = g.gamma(); p.K = g.k(); p.eta = g.eta(); p.phi = g.phi();
+  p.beta = g.beta();
+  p.gamma = g.gamma();
+  p.K = g.k();
+  p.eta = g.eta();
+  p.phi = g.phi();
   p.edot = g.edot() == pb::DIRECT ? control::FtcEdot::kDirect : control::FtcEdot::kTransmitted;
   p.torque_limit = g.torque_limit_nm();
   return p;
@@ -209,9 +226,12 @@ const char* to_string(ControllerKind kind) noexcept {
 }
 
 bool parse_controller(const std::string& text, ControllerKind& kind) noexcept {
-  if (text == "aftc") kind = ControllerKind::kAftc;
-  else if (text == "ftc") kind = ControllerKind::kFtc;
-  else return false;
+  if (text == "aftc")
+    kind = ControllerKind::kAftc;
+  else if (text == "ftc")
+    kind = ControllerKind::kFtc;
+  else
+    return false;
   return true;
 }
 
@@ -293,10 +313,10 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
 
   const pb::Network& net = s.network();
   const double h = sim.step_s();
-  out.network.forward = to_delay(net.forward(), net.has_forward(),
-                                 netem::DelayModelConfig::paper_forward(), h, 1);
-  out.network.backward = to_delay(net.backward(), net.has_backward(),
-                                  netem::DelayModelConfig::paper_backward(), h, 2);
+  out.network.forward =
+      to_delay(net.forward(), net.has_forward(), netem::DelayModelConfig::paper_forward(), h, 1);
+  out.network.backward =
+      to_delay(net.backward(), net.has_backward(), netem::DelayModelConfig::paper_backward(), h, 2);
   out.network.shared_noise = net.shared_noise();
   if (net.shared_noise()) out.network.backward.seed = out.network.forward.seed;
   out.network.channel =

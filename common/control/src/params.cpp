@@ -28,8 +28,14 @@ void AftcParams::validate(Problems& pr) const {
            "must be in [1, " + std::to_string(kMaxChebOrder) + "]");
   }
   if (p1 > 0 && p2 > 0 && k1 > 0) {
-    if (!(k1 * p1 < 1.0)) pr.add("k1*p1", k1 * p1, "must be < 1 (eq. 52; here k1 = " + format_double(k1) + ", p1 = " + format_double(p1) + ")");
-    if (!(k1 * p2 > 1.0)) pr.add("k1*p2", k1 * p2, "must be > 1 (Lemma 1, fixed time; here k1 = " + format_double(k1) + ", p2 = " + format_double(p2) + ")");
+    if (!(k1 * p1 < 1.0))
+      pr.add("k1*p1", k1 * p1,
+             "must be < 1 (eq. 52; here k1 = " + format_double(k1) + ", p1 = " + format_double(p1) +
+                 ")");
+    if (!(k1 * p2 > 1.0))
+      pr.add("k1*p2", k1 * p2,
+             "must be > 1 (Lemma 1, fixed time; here k1 = " + format_double(k1) +
+                 ", p2 = " + format_double(p2) + ")");
     if (!(p2 > p1)) pr.add("p2", p2, "must be > p1 = " + format_double(p1));
   }
 }

@@ -2,12 +2,11 @@
 #include "teleop/recording/recording.hpp"
 
 #include <fcntl.h>
+#include <google/protobuf/io/zero_copy_stream_impl.h>
+#include <google/protobuf/util/delimited_message_util.h>
 #include <unistd.h>
 
 #include <stdexcept>
-
-#include <google/protobuf/io/zero_copy_stream_impl.h>
-#include <google/protobuf/util/delimited_message_util.h>
 
 #include "recording.pb.h"
 
@@ -30,8 +29,8 @@ std::vector<double> get(const gp::RepeatedField<double>& src) {
 }  // namespace
 
 void StepRecord::resize(int dof) {
-  for (std::vector<double>* v : {&qm, &qs, &dqm, &dqs, &em, &es, &dem, &des, &sm, &ss, &fm, &fs,
-                                 &fh, &fe}) {
+  for (std::vector<double>* v :
+       {&qm, &qs, &dqm, &dqs, &em, &es, &dem, &des, &sm, &ss, &fm, &fs, &fh, &fe}) {
     v->assign(static_cast<size_t>(dof), 0.0);
   }
 }
@@ -121,9 +120,10 @@ Contents read(const std::string& path) {
     throw std::runtime_error(path + ": not a teleop recording (no header)");
   }
   const pb::Header& h = rec.header();
-  c.header = {h.software_version(), h.producer(), h.scenario_path(), h.scenario_text(),
-              h.controller(), static_cast<int>(h.dof()), h.step_s(), h.seed(),
-              h.start_unix_ns(), h.late_from_s(), h.settle_tol_rad(), h.bound_limit(),
+  c.header = {h.software_version(), h.producer(),       h.scenario_path(),
+              h.scenario_text(),    h.controller(),     static_cast<int>(h.dof()),
+              h.step_s(),           h.seed(),           h.start_unix_ns(),
+              h.late_from_s(),      h.settle_tol_rad(), h.bound_limit(),
               h.log_period_s()};
   while (true) {
     clean_eof = false;
@@ -140,11 +140,24 @@ Contents read(const std::string& path) {
     const pb::Step& p = rec.step();
     StepRecord s;
     s.t = p.t();
-    s.qm = get(p.qm()); s.qs = get(p.qs()); s.dqm = get(p.dqm()); s.dqs = get(p.dqs());
-    s.em = get(p.em()); s.es = get(p.es()); s.dem = get(p.dem()); s.des = get(p.des());
-    s.sm = get(p.sm()); s.ss = get(p.ss()); s.fm = get(p.fm()); s.fs = get(p.fs());
-    s.fh = get(p.fh()); s.fe = get(p.fe());
-    s.dtm = p.dtm(); s.dts = p.dts(); s.wm_norm = p.wm_norm(); s.ws_norm = p.ws_norm();
+    s.qm = get(p.qm());
+    s.qs = get(p.qs());
+    s.dqm = get(p.dqm());
+    s.dqs = get(p.dqs());
+    s.em = get(p.em());
+    s.es = get(p.es());
+    s.dem = get(p.dem());
+    s.des = get(p.des());
+    s.sm = get(p.sm());
+    s.ss = get(p.ss());
+    s.fm = get(p.fm());
+    s.fs = get(p.fs());
+    s.fh = get(p.fh());
+    s.fe = get(p.fe());
+    s.dtm = p.dtm();
+    s.dts = p.dts();
+    s.wm_norm = p.wm_norm();
+    s.ws_norm = p.ws_norm();
     c.steps.push_back(std::move(s));
   }
   return c;

@@ -79,8 +79,8 @@ void MetricsAccumulator::add(const recording::StepRecord& st) {
   prev_fm_ = st.fm;
   prev_fs_ = st.fs;
   const double L = s_.bound_limit;
-  for (const std::vector<double>* v : {&st.qm, &st.qs, &st.dqm, &st.dqs, &st.em, &st.es, &st.fm,
-                                       &st.fs}) {
+  for (const std::vector<double>* v :
+       {&st.qm, &st.qs, &st.dqm, &st.dqs, &st.em, &st.es, &st.fm, &st.fs}) {
     if (!finite_below(*v, L)) bounded_ = false;
   }
   dtm_.push_back(st.dtm);
@@ -96,9 +96,12 @@ Metrics MetricsAccumulator::finish() const {
   m.settle_tol_rad = s_.settle_tol_rad;
   m.late_from_s = s_.late_from_s;
   const double end_t = first_t_ + m.duration_s;
-  if (!violated_) m.settle_time_s = first_t_;
-  else if (settle_t_ < end_t - 0.5 * s_.step_s) m.settle_time_s = settle_t_;
-  m.rms_error_late_rad = late_steps_ ? std::sqrt(sum_sq_late_ / static_cast<double>(late_steps_)) : 0.0;
+  if (!violated_)
+    m.settle_time_s = first_t_;
+  else if (settle_t_ < end_t - 0.5 * s_.step_s)
+    m.settle_time_s = settle_t_;
+  m.rms_error_late_rad =
+      late_steps_ ? std::sqrt(sum_sq_late_ / static_cast<double>(late_steps_)) : 0.0;
   m.max_error_late_rad = max_late_;
   m.peak_torque_nm = peak_;
   m.torque_tv_rate_nm_per_s = m.duration_s > 0 ? tv_ / m.duration_s : 0.0;
@@ -130,7 +133,8 @@ std::string to_json(const Metrics& m) {
   std::string out = "{\n";
   const auto pairs = to_pairs(m);
   for (size_t k = 0; k < pairs.size(); ++k) {
-    out += "  \"" + pairs[k].first + "\": " + pairs[k].second + (k + 1 < pairs.size() ? ",\n" : "\n");
+    out +=
+        "  \"" + pairs[k].first + "\": " + pairs[k].second + (k + 1 < pairs.size() ? ",\n" : "\n");
   }
   out += "}\n";
   return out;

@@ -53,7 +53,7 @@ void copy(const Vec<N>& v, std::vector<double>& out) {
 
 dynamics::Integrator integrator(config::IntegratorKind k) {
   return k == config::IntegratorKind::kSemiImplicitEuler ? dynamics::Integrator::kSemiImplicitEuler
-                                                          : dynamics::Integrator::kRk4;
+                                                         : dynamics::Integrator::kRk4;
 }
 
 template <int N>
@@ -63,7 +63,8 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
   const long steps = std::lround(sc.simulation.duration_s / h);
 
   control::SideController<N> ctrl_m, ctrl_s;
-  ctrl_m.configure(sc.controller, sc.master.aftc, sc.master.ftc, arm_params<N>(sc.master.nominal), h);
+  ctrl_m.configure(sc.controller, sc.master.aftc, sc.master.ftc, arm_params<N>(sc.master.nominal),
+                   h);
   ctrl_s.configure(sc.controller, sc.slave.aftc, sc.slave.ftc, arm_params<N>(sc.slave.nominal), h);
 
   const dynamics::Integrator integ = integrator(sc.simulation.integrator);
@@ -76,8 +77,8 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
   Sample<N> init_m, init_s;
   init_m.q = plant_m.q();
   init_s.q = plant_s.q();
-  PaperChannel<N> to_slave(h, sc.network.forward.max_s, init_m);   // carries master samples
-  PaperChannel<N> to_master(h, sc.network.backward.max_s, init_s); // carries slave samples
+  PaperChannel<N> to_slave(h, sc.network.forward.max_s, init_m);    // carries master samples
+  PaperChannel<N> to_master(h, sc.network.backward.max_s, init_s);  // carries slave samples
 
   scenario::Operator<N> op(sc.op);
   scenario::Environment<N> env(sc.environment);
@@ -120,10 +121,18 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
     const Sample<N> from_s = to_master.read(k, dTs);
     const Sample<N> from_m = to_slave.read(k, dTm);
 
-    in_m.q = plant_m.q(); in_m.dq = plant_m.dq(); in_m.ddq = plant_m.ddq();
-    in_m.q_remote = from_s.q; in_m.dq_remote = from_s.dq; in_m.ddq_remote = from_s.ddq;
-    in_s.q = plant_s.q(); in_s.dq = plant_s.dq(); in_s.ddq = plant_s.ddq();
-    in_s.q_remote = from_m.q; in_s.dq_remote = from_m.dq; in_s.ddq_remote = from_m.ddq;
+    in_m.q = plant_m.q();
+    in_m.dq = plant_m.dq();
+    in_m.ddq = plant_m.ddq();
+    in_m.q_remote = from_s.q;
+    in_m.dq_remote = from_s.dq;
+    in_m.ddq_remote = from_s.ddq;
+    in_s.q = plant_s.q();
+    in_s.dq = plant_s.dq();
+    in_s.ddq = plant_s.ddq();
+    in_s.q_remote = from_m.q;
+    in_s.dq_remote = from_m.dq;
+    in_s.ddq_remote = from_m.ddq;
     ctrl_m.update(in_m, out_m);
     ctrl_s.update(in_s, out_s);
 
@@ -132,22 +141,32 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
     const dynamics::Contact contact = env.contact(t, plant_s.arm(), plant_s.q());
 
     rec.t = t;
-    copy<N>(plant_m.q(), rec.qm); copy<N>(plant_s.q(), rec.qs);
-    copy<N>(plant_m.dq(), rec.dqm); copy<N>(plant_s.dq(), rec.dqs);
+    copy<N>(plant_m.q(), rec.qm);
+    copy<N>(plant_s.q(), rec.qs);
+    copy<N>(plant_m.dq(), rec.dqm);
+    copy<N>(plant_s.dq(), rec.dqs);
 
     plant_m.step(t, h, out_m.F + fh, dynamics::Contact{});
     plant_s.step(t, h, out_s.F + fe_joint, contact);
 
     Sample<N> sm, ss;
-    sm.q = in_m.q; sm.dq = in_m.dq; sm.ddq = plant_m.ddq();
-    ss.q = in_s.q; ss.dq = in_s.dq; ss.ddq = plant_s.ddq();
+    sm.q = in_m.q;
+    sm.dq = in_m.dq;
+    sm.ddq = plant_m.ddq();
+    ss.q = in_s.q;
+    ss.dq = in_s.dq;
+    ss.ddq = plant_s.ddq();
     to_slave.push(sm);
     to_master.push(ss);
 
-    copy<N>(out_m.e, rec.em); copy<N>(out_s.e, rec.es);
-    copy<N>(out_m.de, rec.dem); copy<N>(out_s.de, rec.des);
-    copy<N>(out_m.S, rec.sm); copy<N>(out_s.S, rec.ss);
-    copy<N>(out_m.F, rec.fm); copy<N>(out_s.F, rec.fs);
+    copy<N>(out_m.e, rec.em);
+    copy<N>(out_s.e, rec.es);
+    copy<N>(out_m.de, rec.dem);
+    copy<N>(out_s.de, rec.des);
+    copy<N>(out_m.S, rec.sm);
+    copy<N>(out_s.S, rec.ss);
+    copy<N>(out_m.F, rec.fm);
+    copy<N>(out_s.F, rec.fs);
     copy<N>(fh, rec.fh);
     copy<N>(Vec<N>(fe_joint + plant_s.contact_torque()), rec.fe);
     rec.dtm = dTm;
@@ -158,7 +177,13 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
     csv.add(rec);
     metrics.add(rec);
 
-    if (opt.progress && (k % 1000) == 999) opt.progress(t + h, sc.simulation.duration_s);
+    if ((k % 1000) == 999) {
+      if (opt.progress) opt.progress(t + h, sc.simulation.duration_s);
+      if (opt.stop && opt.stop->load(std::memory_order_relaxed)) {
+        result.interrupted = true;
+        break;
+      }
+    }
     const bool finite = plant_m.q().allFinite() && plant_s.q().allFinite() &&
                         plant_m.dq().allFinite() && plant_s.dq().allFinite();
     if (!finite) break;  // diverged: the metrics say bounded = false; stop wasting time

@@ -18,7 +18,8 @@ TrajectoryCsv::TrajectoryCsv(const std::string& path, int dof, long decimation)
   f_ = std::fopen(path.c_str(), "w");
   if (!f_) throw std::runtime_error(path + ": cannot create");
   std::string h = "t";
-  for (const char* name : {"qm", "qs", "dqm", "dqs", "em", "es", "Sm", "Ss", "Fm", "Fs", "Fh", "Fe"}) {
+  for (const char* name :
+       {"qm", "qs", "dqm", "dqs", "em", "es", "Sm", "Ss", "Fm", "Fs", "Fh", "Fe"}) {
     for (int j = 1; j <= dof; ++j) h += std::string(",") + name + "_" + std::to_string(j);
   }
   h += ",dTm,dTs";
@@ -43,8 +44,8 @@ void TrajectoryCsv::add(const recording::StepRecord& s) {
     *p++ = ',';
     p = std::to_chars(p, end, v, std::chars_format::general, 9).ptr;
   };
-  for (const std::vector<double>* v : {&s.qm, &s.qs, &s.dqm, &s.dqs, &s.em, &s.es, &s.sm, &s.ss,
-                                       &s.fm, &s.fs, &s.fh, &s.fe}) {
+  for (const std::vector<double>* v :
+       {&s.qm, &s.qs, &s.dqm, &s.dqs, &s.em, &s.es, &s.sm, &s.ss, &s.fm, &s.fs, &s.fh, &s.fe}) {
     for (int j = 0; j < dof_; ++j) put((*v)[static_cast<size_t>(j)]);
   }
   put(s.dtm);

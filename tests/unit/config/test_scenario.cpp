@@ -100,7 +100,8 @@ TEST(Scenario, DefaultsFillOmittedGainsAndNetwork) {
 }
 
 TEST(Scenario, SharedNoiseCopiesTheSeed) {
-  const Scenario s = parse_scenario(compose("", "", "network { shared_noise: true forward { seed: 7 } }"), "x");
+  const Scenario s =
+      parse_scenario(compose("", "", "network { shared_noise: true forward { seed: 7 } }"), "x");
   EXPECT_EQ(s.network.backward.seed, 7u);
 }
 
@@ -142,18 +143,26 @@ TEST(ScenarioErrors, EachConstraintOfSection12) {
       {"aftc { mu: 0 }", "", "", "", "", "master.aftc.mu = 0: must be > 0"},
       {"aftc { cheb_order: 0 }", "", "", "", "", "master.aftc.cheb_order = 0: must be in [1, 8]"},
       {"", "ftc { gamma: 2.5 }", "", "", "", "slave.ftc.gamma = 2.5: must be in (1, 2)"},
-      {"", "", "", mp, "mass_kg: [1.2, -1] length_m: [1.0, 2.0]", "master.plant.mass_kg[1] = -1: must be > 0"},
-      {"", "", "", sn, "nominal { mass_kg: [1, 1] length_m: [0, 2] }", "slave.nominal.length_m[0] = 0: must be > 0"},
-      {"", "", "", "q0_rad: [0.5, 0.5]", "q0_rad: [0.1]", "master.q0_rad: has 1 values, expected 2"},
+      {"", "", "", mp, "mass_kg: [1.2, -1] length_m: [1.0, 2.0]",
+       "master.plant.mass_kg[1] = -1: must be > 0"},
+      {"", "", "", sn, "nominal { mass_kg: [1, 1] length_m: [0, 2] }",
+       "slave.nominal.length_m[0] = 0: must be > 0"},
+      {"", "", "", "q0_rad: [0.5, 0.5]", "q0_rad: [0.1]",
+       "master.q0_rad: has 1 values, expected 2"},
       {"", "", "", "dof: 2", "dof: 3", "master.plant.mass_kg: has 2 values, expected 3"},
       {"", "", "", "dof: 2", "dof: 3", "slave.q0_rad: has 2 values, expected 3"},
       {"", "", "", "dof: 2", "dof: 4", "dof = 4: must be 2 or 3"},
       {"", "", "simulation { step_s: 0 }", "", "", "simulation.step_s = 0: must be in (0, 0.1)"},
-      {"", "", "network { forward { constant { delay_s: -0.1 } } }", "", "", "network.forward.constant_s = -0.1"},
-      {"", "", "network { backward { paper_jitter { noise_variance_s2: -1 } } }", "", "", "network.backward.noise_variance_s2 = -1"},
-      {"", "", "operator { torque { t_start_s: 5 t_end_s: 4 torque_nm {} torque_nm {} } }", "", "", "operator.torque[0].t_end_s = 4: must be >= t_start_s = 5"},
-      {"", "", "operator { torque { t_start_s: 1 t_end_s: 4 torque_nm {} } }", "", "", "operator.torque[0].torque_nm: has 1 values, expected 2"},
-      {"", "", "environment { passive { t_start_s: 1 t_end_s: 2 stiffness_n_m: -5 } }", "", "", "environment.passive[0].stiffness_n_m = -5"},
+      {"", "", "network { forward { constant { delay_s: -0.1 } } }", "", "",
+       "network.forward.constant_s = -0.1"},
+      {"", "", "network { backward { paper_jitter { noise_variance_s2: -1 } } }", "", "",
+       "network.backward.noise_variance_s2 = -1"},
+      {"", "", "operator { torque { t_start_s: 5 t_end_s: 4 torque_nm {} torque_nm {} } }", "", "",
+       "operator.torque[0].t_end_s = 4: must be >= t_start_s = 5"},
+      {"", "", "operator { torque { t_start_s: 1 t_end_s: 4 torque_nm {} } }", "", "",
+       "operator.torque[0].torque_nm: has 1 values, expected 2"},
+      {"", "", "environment { passive { t_start_s: 1 t_end_s: 2 stiffness_n_m: -5 } }", "", "",
+       "environment.passive[0].stiffness_n_m = -5"},
   };
   for (const Case& c : cases) {
     const std::string w = error_text(compose(c.m, c.s, c.t, c.from, c.to));
@@ -163,9 +172,9 @@ TEST(ScenarioErrors, EachConstraintOfSection12) {
 }
 
 TEST(ScenarioErrors, AllProblemsAreReportedAtOnce) {
-  const std::string w = error_text(compose("aftc { p3: 2 p4: 0.5 }", "ftc { k: -1 }",
-                                           "simulation { duration_s: -3 }", "q0_rad: [0, 0]",
-                                           "q0_rad: [1]"));
+  const std::string w =
+      error_text(compose("aftc { p3: 2 p4: 0.5 }", "ftc { k: -1 }", "simulation { duration_s: -3 }",
+                         "q0_rad: [0, 0]", "q0_rad: [1]"));
   std::istringstream lines(w);
   std::string line;
   int n = 0;
@@ -174,8 +183,9 @@ TEST(ScenarioErrors, AllProblemsAreReportedAtOnce) {
     EXPECT_EQ(line.rfind("test.pbtxt: ", 0), 0u) << line;
   }
   EXPECT_EQ(n, 5) << w;
-  for (const char* part : {"simulation.duration_s = -3", "master.aftc.p3 = 2", "master.aftc.p4 = 0.5",
-                           "slave.q0_rad: has 1 values", "slave.ftc.K = -1"}) {
+  for (const char* part :
+       {"simulation.duration_s = -3", "master.aftc.p3 = 2", "master.aftc.p4 = 0.5",
+        "slave.q0_rad: has 1 values", "slave.ftc.K = -1"}) {
     EXPECT_NE(w.find(part), std::string::npos) << part << "\n" << w;
   }
 }

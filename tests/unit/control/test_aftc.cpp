@@ -14,18 +14,31 @@ namespace {
 using testing::Json;
 
 const Json& golden() {
-  static const Json j = testing::read_json_file(TELEOP_SOURCE_DIR "/tests/data/golden-control-step.json");
+  static const Json j =
+      testing::read_json_file(TELEOP_SOURCE_DIR "/tests/data/golden-control-step.json");
   return j;
 }
 
 AftcParams golden_params() {
   const Json& p = golden()["params"];
   AftcParams a;
-  a.a1 = p["a1"].num(); a.a2 = p["a2"].num(); a.b1 = p["b1"].num(); a.b2 = p["b2"].num();
-  a.p1 = p["p1"].num(); a.p2 = p["p2"].num(); a.k1 = p["k1"].num(); a.delta = p["delta"].num();
-  a.c1 = p["c1"].num(); a.c2 = p["c2"].num(); a.p3 = p["p3"].num(); a.p4 = p["p4"].num();
-  a.phi = p["phi"].num(); a.gamma = p["gam"].num(); a.mu = p["mu"].num();
-  a.cheb_order = static_cast<int>(p["cheb_n"].num()); a.input_scale = p["in_scale"].num();
+  a.a1 = p["a1"].num();
+  a.a2 = p["a2"].num();
+  a.b1 = p["b1"].num();
+  a.b2 = p["b2"].num();
+  a.p1 = p["p1"].num();
+  a.p2 = p["p2"].num();
+  a.k1 = p["k1"].num();
+  a.delta = p["delta"].num();
+  a.c1 = p["c1"].num();
+  a.c2 = p["c2"].num();
+  a.p3 = p["p3"].num();
+  a.p4 = p["p4"].num();
+  a.phi = p["phi"].num();
+  a.gamma = p["gam"].num();
+  a.mu = p["mu"].num();
+  a.cheb_order = static_cast<int>(p["cheb_n"].num());
+  a.input_scale = p["in_scale"].num();
   return a;
 }
 
@@ -38,15 +51,19 @@ Vec<2> v2(const Json& j) { return Vec<2>(j[0].num(), j[1].num()); }
 
 ControllerInput<2> golden_input(const Json& in) {
   ControllerInput<2> x;
-  x.q = v2(in["q"]); x.dq = v2(in["dq"]); x.ddq = v2(in["ddq_prev"]);
-  x.q_remote = v2(in["remote_q"]); x.dq_remote = v2(in["remote_dq"]);
+  x.q = v2(in["q"]);
+  x.dq = v2(in["dq"]);
+  x.ddq = v2(in["ddq_prev"]);
+  x.q_remote = v2(in["remote_q"]);
+  x.dq_remote = v2(in["remote_dq"]);
   x.ddq_remote = v2(in["remote_ddq"]);
   return x;
 }
 
 void expect_vec(const Vec<2>& got, const Json& want, const char* what, int c) {
   for (int l = 0; l < 2; ++l) {
-    EXPECT_NEAR(got(l), want[static_cast<size_t>(l)].num(), 1e-9) << what << "[" << l << "] case " << c;
+    EXPECT_NEAR(got(l), want[static_cast<size_t>(l)].num(), 1e-9)
+        << what << "[" << l << "] case " << c;
   }
 }
 
@@ -61,7 +78,8 @@ TEST(AftcGolden, EveryCaseMatchesTheIndependentImplementation) {
     Aftc<2>::Weights w(19, 2);
     const Json& wj = cs["inputs"]["W_hat"];
     for (int r = 0; r < 19; ++r)
-      for (int l = 0; l < 2; ++l) w(r, l) = wj[static_cast<size_t>(r)][static_cast<size_t>(l)].num();
+      for (int l = 0; l < 2; ++l)
+        w(r, l) = wj[static_cast<size_t>(r)][static_cast<size_t>(l)].num();
     saw_zero_w = saw_zero_w || w.isZero(0.0);
     aftc.set_weights(w);
     ControllerOutput<2> out;
@@ -76,10 +94,12 @@ TEST(AftcGolden, EveryCaseMatchesTheIndependentImplementation) {
     expect_vec(out.F, a["F"], "F", ci);
     saw_inside_delta = saw_inside_delta || std::abs(out.e(0)) < 0.01 || std::abs(out.e(1)) < 0.01;
     ASSERT_EQ(aftc.basis().size(), 19);
-    for (int b = 0; b < 19; ++b) EXPECT_NEAR(aftc.basis()(b), a["basis"][static_cast<size_t>(b)].num(), 1e-9) << "basis " << b;
+    for (int b = 0; b < 19; ++b)
+      EXPECT_NEAR(aftc.basis()(b), a["basis"][static_cast<size_t>(b)].num(), 1e-9) << "basis " << b;
     for (int r = 0; r < 19; ++r)
       for (int l = 0; l < 2; ++l)
-        EXPECT_NEAR(aftc.weights()(r, l), a["W_next"][static_cast<size_t>(r)][static_cast<size_t>(l)].num(), 1e-9)
+        EXPECT_NEAR(aftc.weights()(r, l),
+                    a["W_next"][static_cast<size_t>(r)][static_cast<size_t>(l)].num(), 1e-9)
             << "W_next(" << r << "," << l << ") case " << c;
   }
   EXPECT_TRUE(saw_inside_delta) << "the golden set should exercise the |e| < delta branch";
@@ -118,8 +138,12 @@ TEST(AftcAdaptiveLaw, ForwardEulerStepMatchesHandComputation) {
   Aftc<2>::Weights w = Aftc<2>::Weights::Ones(19, 2);
   aftc.set_weights(w);
   ControllerInput<2> in;
-  in.q << 0.3, -0.2; in.dq << 0.1, 0.0; in.ddq << 0.0, 0.5;
-  in.q_remote << 0.1, -0.1; in.dq_remote << 0.0, 0.2; in.ddq_remote << 0.0, 0.0;
+  in.q << 0.3, -0.2;
+  in.dq << 0.1, 0.0;
+  in.ddq << 0.0, 0.5;
+  in.q_remote << 0.1, -0.1;
+  in.dq_remote << 0.0, 0.2;
+  in.ddq_remote << 0.0, 0.0;
   ControllerOutput<2> out;
   aftc.update(in, out);
   const Aftc<2>::Basis theta = aftc.basis();
@@ -146,8 +170,12 @@ TEST(AftcSurface, PsiIsTheDerivativeOfSwzwAwayFromDelta) {
     const double step = 1e-7;
     auto swzw = [&](double x) {
       ControllerInput<2> in;
-      in.q << x, 0.5; in.dq.setZero(); in.ddq.setZero();
-      in.q_remote.setZero(); in.dq_remote.setZero(); in.ddq_remote.setZero();
+      in.q << x, 0.5;
+      in.dq.setZero();
+      in.ddq.setZero();
+      in.q_remote.setZero();
+      in.dq_remote.setZero();
+      in.ddq_remote.setZero();
       ControllerOutput<2> out;
       Aftc<2> a;
       a.configure(p, {{1, 1}, {1, 2}, 9.81}, 0.001);
@@ -167,8 +195,12 @@ TEST(AftcSurface, ContinuousAtDeltaWithTheSpecSlopes) {
   EXPECT_NEAR(aftc.r2(), 127.707277, 1e-6);
   auto eval = [&](double e) {
     ControllerInput<2> in;
-    in.q << e, 0.0; in.dq.setZero(); in.ddq.setZero();
-    in.q_remote.setZero(); in.dq_remote.setZero(); in.ddq_remote.setZero();
+    in.q << e, 0.0;
+    in.dq.setZero();
+    in.ddq.setZero();
+    in.q_remote.setZero();
+    in.dq_remote.setZero();
+    in.ddq_remote.setZero();
     ControllerOutput<2> out;
     aftc.update(in, out);
     return out;
@@ -176,9 +208,9 @@ TEST(AftcSurface, ContinuousAtDeltaWithTheSpecSlopes) {
   const double d = p.delta;
   EXPECT_NEAR(eval(d * (1 - 1e-12)).s_wzw(0), 0.0638536, 1e-7);
   EXPECT_NEAR(eval(d).s_wzw(0), 0.0638536, 1e-7);
-  EXPECT_NEAR(eval(-d).s_wzw(0), -0.0638536, 1e-7);  // odd
-  EXPECT_NEAR(eval(d).psi(0), 3.9071, 1e-4);                  // delta+
-  EXPECT_NEAR(eval(d * (1 - 1e-12)).psi(0), 7.6624, 1e-4);    // delta-
+  EXPECT_NEAR(eval(-d).s_wzw(0), -0.0638536, 1e-7);         // odd
+  EXPECT_NEAR(eval(d).psi(0), 3.9071, 1e-4);                // delta+
+  EXPECT_NEAR(eval(d * (1 - 1e-12)).psi(0), 7.6624, 1e-4);  // delta-
 }
 
 TEST(AftcConfigure, RejectsEveryBadGainAtOnce) {
@@ -205,8 +237,12 @@ TEST(AftcGravityAndLimit, OptionalFeedforwardAndSaturation) {
   AftcParams p;
   dynamics::ArmParams<2> nom{{1, 1}, {1, 2}, 9.81};
   ControllerInput<2> in;
-  in.q << 0.3, -0.2; in.dq << 0.1, 0.0; in.ddq << 0.0, 0.5;
-  in.q_remote << 0.1, -0.1; in.dq_remote << 0.0, 0.2; in.ddq_remote << 0.0, 0.0;
+  in.q << 0.3, -0.2;
+  in.dq << 0.1, 0.0;
+  in.ddq << 0.0, 0.5;
+  in.q_remote << 0.1, -0.1;
+  in.dq_remote << 0.0, 0.2;
+  in.ddq_remote << 0.0, 0.0;
   Aftc<2> plain, ff, lim;
   plain.configure(p, nom, 0.001);
   p.gravity_ff = true;

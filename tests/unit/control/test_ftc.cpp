@@ -15,15 +15,21 @@ TEST(FtcGolden, EveryCaseMatchesTheIndependentImplementation) {
   const Json g = testing::read_json_file(TELEOP_SOURCE_DIR "/tests/data/golden-control-step.json");
   const Json& p = g["params"];
   FtcParams f;
-  f.beta = p["beta"].num(); f.gamma = p["gamma_f"].num(); f.K = p["K"].num();
-  f.eta = p["eta"].num(); f.phi = p["phi"].num();
+  f.beta = p["beta"].num();
+  f.gamma = p["gamma_f"].num();
+  f.K = p["K"].num();
+  f.eta = p["eta"].num();
+  f.phi = p["phi"].num();
   for (size_t c = 0; c < g["cases"].array.size(); ++c) {
     const Json& cs = g["cases"][c];
     Ftc<2> ftc;
     ftc.configure(f, {{1, 1}, {1, 2}, 9.81}, p["h"].num());
     ControllerInput<2> in;
-    in.q = v2(cs["inputs"]["q"]); in.dq = v2(cs["inputs"]["dq"]); in.ddq = v2(cs["inputs"]["ddq_prev"]);
-    in.q_remote = v2(cs["inputs"]["remote_q"]); in.dq_remote = v2(cs["inputs"]["remote_dq"]);
+    in.q = v2(cs["inputs"]["q"]);
+    in.dq = v2(cs["inputs"]["dq"]);
+    in.ddq = v2(cs["inputs"]["ddq_prev"]);
+    in.q_remote = v2(cs["inputs"]["remote_q"]);
+    in.dq_remote = v2(cs["inputs"]["remote_dq"]);
     in.ddq_remote = v2(cs["inputs"]["remote_ddq"]);
     ControllerOutput<2> out;
     ftc.update(in, out);
@@ -44,8 +50,12 @@ TEST(Ftc, HandComputedStepAtRest) {
   Ftc<2> ftc;
   ftc.configure(FtcParams{}, {{1, 1}, {1, 2}, 9.81}, 0.001);
   ControllerInput<2> in;
-  in.q.setZero(); in.dq.setZero(); in.ddq.setZero();
-  in.q_remote << -0.1, 0.0; in.dq_remote.setZero(); in.ddq_remote.setZero();
+  in.q.setZero();
+  in.dq.setZero();
+  in.ddq.setZero();
+  in.q_remote << -0.1, 0.0;
+  in.dq_remote.setZero();
+  in.ddq_remote.setZero();
   ControllerOutput<2> out;
   ftc.update(in, out);
   const double v0 = -0.5 - 5.0 * std::tanh(10.0);
@@ -59,8 +69,12 @@ TEST(Ftc, DirectEdotIsABackwardDifference) {
   Ftc<2> ftc;
   ftc.configure(f, {{1, 1}, {1, 2}, 9.81}, 0.001);
   ControllerInput<2> in;
-  in.q << 0.2, 0.1; in.dq.setConstant(5.0); in.ddq.setZero();
-  in.q_remote.setZero(); in.dq_remote.setZero(); in.ddq_remote.setZero();
+  in.q << 0.2, 0.1;
+  in.dq.setConstant(5.0);
+  in.ddq.setZero();
+  in.q_remote.setZero();
+  in.dq_remote.setZero();
+  in.ddq_remote.setZero();
   ControllerOutput<2> out;
   ftc.update(in, out);
   EXPECT_EQ(out.de(0), 0.0);  // first step: no history

@@ -27,8 +27,12 @@ template <int N>
 control::ControllerInput<N> input() {
   control::ControllerInput<N> in;
   for (int k = 0; k < N; ++k) {
-    in.q(k) = 0.3 - 0.1 * k; in.dq(k) = 0.2; in.ddq(k) = -0.4;
-    in.q_remote(k) = 0.1 * k; in.dq_remote(k) = -0.1; in.ddq_remote(k) = 0.3;
+    in.q(k) = 0.3 - 0.1 * k;
+    in.dq(k) = 0.2;
+    in.ddq(k) = -0.4;
+    in.q_remote(k) = 0.1 * k;
+    in.dq_remote(k) = -0.1;
+    in.ddq_remote(k) = 0.3;
   }
   return in;
 }
@@ -44,7 +48,8 @@ TEST(CountingAllocator, SeesAnAllocation) {
 
 template <int N>
 void controllers_do_not_allocate() {
-  for (control::ControllerKind kind : {control::ControllerKind::kAftc, control::ControllerKind::kFtc}) {
+  for (control::ControllerKind kind :
+       {control::ControllerKind::kAftc, control::ControllerKind::kFtc}) {
     control::SideController<N> c;
     control::AftcParams ap;
     ap.gravity_ff = true;
@@ -68,7 +73,8 @@ TEST(NoAllocation, ControllerUpdate3) { controllers_do_not_allocate<3>(); }
 
 template <int N>
 void plant_does_not_allocate() {
-  for (dynamics::Integrator integ : {dynamics::Integrator::kRk4, dynamics::Integrator::kSemiImplicitEuler}) {
+  for (dynamics::Integrator integ :
+       {dynamics::Integrator::kRk4, dynamics::Integrator::kSemiImplicitEuler}) {
     dynamics::Disturbance<N> d;
     d.amplitude_nm.fill(0.2);
     d.omega_rad_s.fill(1.0);

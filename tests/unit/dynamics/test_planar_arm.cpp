@@ -114,7 +114,9 @@ void check_properties(const ArmParams<N>& p, std::uint64_t seed) {
   }
 }
 
-TEST(PlanarArm2, PropertiesOnSampledStates) { check_properties<2>({{1.3, 1.2}, {1.0, 2.0}, 9.81}, 11); }
+TEST(PlanarArm2, PropertiesOnSampledStates) {
+  check_properties<2>({{1.3, 1.2}, {1.0, 2.0}, 9.81}, 11);
+}
 TEST(PlanarArm3, PropertiesOnSampledStates) { check_properties<3>(three_link(), 12); }
 
 TEST(PlanarArm3, KineticEnergyMatchesPointMasses) {

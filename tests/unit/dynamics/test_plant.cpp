@@ -75,8 +75,8 @@ TEST(Plant, AccelerationSolvesEquationOne) {
 }
 
 TEST(Plant, ContactForceObeysEquation57) {
-  // With the augmented dynamics, the logged joint torque equals J^T F_cart with F_cart from eq. (57)
-  // at the resulting acceleration, and the dynamics hold with it as an external torque.
+  // With the augmented dynamics, the logged joint torque equals J^T F_cart with F_cart from eq.
+  // (57) at the resulting acceleration, and the dynamics hold with it as an external torque.
   Plant<2> plant({{1.3, 1.2}, {1.0, 2.0}, 9.81}, {}, Integrator::kRk4);
   const Vec<2> q(0.2, -0.3), dq(0.5, 0.1), tau(3.0, -1.0);
   Contact c;
@@ -90,8 +90,8 @@ TEST(Plant, ContactForceObeysEquation57) {
   plant.accelerations(0.0, q, dq, tau, c, ddq, fc);
   const Eigen::Matrix<double, 2, 2> J = a.jacobian(q);
   const Vec<2> ddx = J * ddq + a.jacobian_rate_times_velocity(q, dq);
-  const Vec<2> f_cart = c.mass_kg * (-ddx) + c.damping_ns_m * (-(J * dq)) +
-                        c.stiffness_n_m * (c.x_e - a.position(q));
+  const Vec<2> f_cart =
+      c.mass_kg * (-ddx) + c.damping_ns_m * (-(J * dq)) + c.stiffness_n_m * (c.x_e - a.position(q));
   EXPECT_LT((fc - J.transpose() * f_cart).norm(), 1e-12);
   const Vec<2> lhs = a.inertia(q) * ddq + a.coriolis(q, dq) * dq + a.gravity(q);
   EXPECT_LT((lhs - (tau + fc)).norm(), 1e-10);

@@ -15,7 +15,9 @@ namespace teleop::config {
 /// offset + amplitude sin(omega t + phase).
 struct Sinusoid {
   double amplitude = 0.0, omega_rad_s = 0.0, phase_rad = 0.0, offset = 0.0;
-  double at(double t) const noexcept { return offset + amplitude * std::sin(omega_rad_s * t + phase_rad); }
+  double at(double t) const noexcept {
+    return offset + amplitude * std::sin(omega_rad_s * t + phase_rad);
+  }
 };
 
 struct ArmConfig {
@@ -70,8 +72,8 @@ struct EnvironmentConfig {
 };
 
 struct NetworkConfig {
-  netem::DelayModelConfig forward = netem::DelayModelConfig::paper_forward();   ///< dT_m
-  netem::DelayModelConfig backward = netem::DelayModelConfig::paper_backward(); ///< dT_s
+  netem::DelayModelConfig forward = netem::DelayModelConfig::paper_forward();    ///< dT_m
+  netem::DelayModelConfig backward = netem::DelayModelConfig::paper_backward();  ///< dT_s
   ChannelSemantics channel = ChannelSemantics::kPaper;
   bool shared_noise = false;  ///< both directions use the forward seed
 };

@@ -34,10 +34,10 @@ class Aftc {
     h_ = step_s;
     const double d = p_.delta, k = p_.k1;
     // eq. (23): constants of the quadratic branch inside |e| < delta.
-    r1_ = (2.0 - k) * std::pow(p_.b1 * std::pow(d, p_.p1 - 1.0 / k) +
-                                   p_.b2 * std::pow(d, p_.p2 - 1.0 / k), k);
-    r2_ = (k - 1.0) * std::pow(p_.b1 * std::pow(d, p_.p1 - 2.0 / k) +
-                                   p_.b2 * std::pow(d, p_.p2 - 2.0 / k), k);
+    r1_ = (2.0 - k) *
+          std::pow(p_.b1 * std::pow(d, p_.p1 - 1.0 / k) + p_.b2 * std::pow(d, p_.p2 - 1.0 / k), k);
+    r2_ = (k - 1.0) *
+          std::pow(p_.b1 * std::pow(d, p_.p1 - 2.0 / k) + p_.b2 * std::pow(d, p_.p2 - 2.0 / k), k);
     const int dim = p_.cheb_order * 3 * N + 1;
     basis_.setZero(dim);
     weights_.setZero(dim, N);
@@ -55,9 +55,9 @@ class Aftc {
       if (ae >= p_.delta) {  // eq. (23)/(28), branch on |e| >= delta only (spec A5)
         const double u = p_.b1 * sig(e, p_.p1) + p_.b2 * sig(e, p_.p2);
         out.s_wzw(l) = sig(u, p_.k1);
-        out.psi(l) = p_.k1 * std::pow(std::abs(u), p_.k1 - 1.0) *
-                     (p_.b1 * p_.p1 * std::pow(ae, p_.p1 - 1.0) +
-                      p_.b2 * p_.p2 * std::pow(ae, p_.p2 - 1.0));
+        out.psi(l) =
+            p_.k1 * std::pow(std::abs(u), p_.k1 - 1.0) *
+            (p_.b1 * p_.p1 * std::pow(ae, p_.p1 - 1.0) + p_.b2 * p_.p2 * std::pow(ae, p_.p2 - 1.0));
       } else {
         out.s_wzw(l) = r1_ * e + r2_ * sig(e, 2.0);
         out.psi(l) = r1_ + 2.0 * r2_ * ae;
@@ -75,7 +75,8 @@ class Aftc {
       reach_(l) = p_.c1 * sig_smooth(out.S(l), p_.p3, p_.phi) +
                   p_.c2 * sig_smooth(out.S(l), p_.p4, p_.phi);  // section 5.5
     }
-    // eq. (25)-(27): F = M0 ddq_remote + C0 dq - a2 M0 Psi de - reach - W^T theta - C0 S - a1 M0 de.
+    // eq. (25)-(27): F = M0 ddq_remote + C0 dq - a2 M0 Psi de - reach - W^T theta - C0 S - a1 M0
+    // de.
     out.F.noalias() = M0 * (in.ddq_remote - p_.a2 * out.psi.cwiseProduct(out.de) - p_.a1 * out.de);
     out.F.noalias() += C0 * (in.dq - out.S);
     out.F.noalias() -= weights_.transpose() * basis_;

@@ -2,9 +2,8 @@
 // T_{k+1} = 2x T_k - T_{k-1}, inputs squashed by tanh(x / x_s) into (-1, 1).
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
 
 namespace teleop::control {
 

@@ -10,8 +10,8 @@ enum class ControllerKind { kAftc, kFtc };
 /// Own state (q, dq and the previous step's ddq, spec 5.6) and the remote side's delayed sample.
 template <int N>
 struct ControllerInput {
-  Vec<N> q, dq, ddq;                        ///< own joints [rad, rad/s, rad/s^2]
-  Vec<N> q_remote, dq_remote, ddq_remote;   ///< received, i.e. at t - dT
+  Vec<N> q, dq, ddq;                       ///< own joints [rad, rad/s, rad/s^2]
+  Vec<N> q_remote, dq_remote, ddq_remote;  ///< received, i.e. at t - dT
 };
 
 /// What a step computed. AFTC fills every field; FTC leaves s_wzw and psi at zero.

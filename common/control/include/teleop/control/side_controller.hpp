@@ -13,14 +13,18 @@ class SideController {
   void configure(ControllerKind kind, const AftcParams& aftc, const FtcParams& ftc,
                  const dynamics::ArmParams<N>& nominal, double step_s) {
     kind_ = kind;
-    if (kind == ControllerKind::kAftc) aftc_.configure(aftc, nominal, step_s);
-    else ftc_.configure(ftc, nominal, step_s);
+    if (kind == ControllerKind::kAftc)
+      aftc_.configure(aftc, nominal, step_s);
+    else
+      ftc_.configure(ftc, nominal, step_s);
   }
 
   /// Real-time safe.
   void update(const ControllerInput<N>& in, ControllerOutput<N>& out) noexcept {
-    if (kind_ == ControllerKind::kAftc) aftc_.update(in, out);
-    else ftc_.update(in, out);
+    if (kind_ == ControllerKind::kAftc)
+      aftc_.update(in, out);
+    else
+      ftc_.update(in, out);
   }
 
   /// ||W_hat||_F for the AFTC, 0 for the FTC.

@@ -2,10 +2,9 @@
 // from the horizontal. Closed forms for any N; the 2-DOF case reduces to the spec's matrices.
 #pragma once
 
+#include <Eigen/Eigenvalues>
 #include <array>
 #include <cmath>
-
-#include <Eigen/Eigenvalues>
 
 #include "teleop/core/types.hpp"
 #include "teleop/core/validation.hpp"
@@ -31,7 +30,8 @@ struct ArmParams {
 
 /// The arm's model terms. Every method is real-time safe (no allocation, noexcept).
 ///
-/// With theta_i = q_1 + ... + q_i, the point mass k sits at p_k = sum_{i<=k} l_i [cos, sin](theta_i).
+/// With theta_i = q_1 + ... + q_i, the point mass k sits at p_k = sum_{i<=k} l_i [cos,
+/// sin](theta_i).
 ///   M(q)_ab  = sum_k m_k sum_{i=a..k} sum_{j=b..k} l_i l_j cos(theta_i - theta_j)
 ///   C(q,dq)  from the Christoffel symbols of M, so that dM/dt - 2C is skew (property P2)
 ///   g(q)_a   = g0 sum_k m_k sum_{i=a..k} l_i cos(theta_i)

@@ -10,7 +10,8 @@ namespace teleop::dynamics {
 
 enum class Integrator { kRk4, kSemiImplicitEuler };
 
-/// d_l(t) = offset_l + amplitude_l sin(omega_l t + phase_l) per joint [N m] (spec 11.1: [0.2 sin t, 0.2 cos t]).
+/// d_l(t) = offset_l + amplitude_l sin(omega_l t + phase_l) per joint [N m] (spec 11.1: [0.2 sin t,
+/// 0.2 cos t]).
 template <int N>
 struct Disturbance {
   std::array<double, N> amplitude_nm{};
@@ -20,7 +21,8 @@ struct Disturbance {
 
   Vec<N> at(double t) const noexcept {
     Vec<N> d;
-    for (int l = 0; l < N; ++l) d(l) = offset_nm[l] + amplitude_nm[l] * std::sin(omega_rad_s[l] * t + phase_rad[l]);
+    for (int l = 0; l < N; ++l)
+      d(l) = offset_nm[l] + amplitude_nm[l] * std::sin(omega_rad_s[l] * t + phase_rad[l]);
     return d;
   }
 };
@@ -56,8 +58,8 @@ class Plant {
 
   /// Forward dynamics at (t, q, dq) with the held torque tau (control + external joint torque).
   /// Writes q'' and the contact joint torque J^T F_cart (zero without contact).
-  void accelerations(double t, const VecN& q, const VecN& dq, const VecN& tau, const Contact& contact,
-                     VecN& ddq, VecN& f_contact) const noexcept {
+  void accelerations(double t, const VecN& q, const VecN& dq, const VecN& tau,
+                     const Contact& contact, VecN& ddq, VecN& f_contact) const noexcept {
     typename PlanarArm<N>::Terms terms;
     arm_.terms(q, dq, terms);
     MatN& A = terms.M;

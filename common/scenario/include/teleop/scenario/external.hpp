@@ -81,7 +81,7 @@ class Environment {
 
  private:
   config::EnvironmentConfig cfg_;
-  std::vector<bool> captured_;   // sized at construction; no allocation at run time
+  std::vector<bool> captured_;  // sized at construction; no allocation at run time
   std::vector<Vec<2>> x_e_;
 };
 

@@ -2,6 +2,7 @@
 // scenario code as the processes, the channel in memory, deterministic for a seed.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -13,16 +14,20 @@
 namespace teleop::sim {
 
 struct SimOptions {
-  std::string out_dir;                     ///< recording.pb, trajectory.csv, metrics.json
-  std::optional<std::uint64_t> seed;       ///< overrides the network seeds (forward N, backward N+1)
+  std::string out_dir;                ///< recording.pb, trajectory.csv, metrics.json
+  std::optional<std::uint64_t> seed;  ///< overrides the network seeds (forward N, backward N+1)
   /// Called now and then with (simulated t, duration); may print progress. Optional.
   std::function<void(double, double)> progress;
   std::string software_version = "0.1.0";
+  /// When set and it becomes true (a signal handler), the loop stops at the next check (every
+  /// 1000 steps) and the outputs are closed complete for the steps run so far.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct SimResult {
   Metrics metrics;
-  double wall_s = 0.0;  ///< wall-clock time of the loop
+  double wall_s = 0.0;       ///< wall-clock time of the loop
+  bool interrupted = false;  ///< SimOptions::stop ended the run early
   std::string recording_path, trajectory_path, metrics_path;
 };
 
