@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "teleop/config/scenario.hpp"
+#include "fixtures.hpp"
 #include "teleop/control/aftc.hpp"
 #include "teleop/control/ftc.hpp"
 #include "teleop/dynamics/plant.hpp"
@@ -16,26 +17,12 @@ using namespace teleop;
 
 template <int N>
 dynamics::ArmParams<N> arm() {
-  dynamics::ArmParams<N> p;
-  for (int k = 0; k < N; ++k) {
-    p.mass_kg[k] = 1.0;
-    p.length_m[k] = 1.0 + k;
-  }
-  return p;
+  return testing::sample_arm<N>();
 }
 
 template <int N>
 control::ControllerInput<N> input() {
-  control::ControllerInput<N> in;
-  for (int k = 0; k < N; ++k) {
-    in.q(k) = 0.3 - 0.1 * k;
-    in.dq(k) = 0.2;
-    in.ddq(k) = -0.4;
-    in.q_remote(k) = 0.1 * k;
-    in.dq_remote(k) = -0.1;
-    in.ddq_remote(k) = 0.3;
-  }
-  return in;
+  return testing::sample_input<N>();
 }
 
 template <int N>

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "alloc_counter.hpp"
+#include "fixtures.hpp"
 #include "teleop/control/side_controller.hpp"
 #include "teleop/dynamics/plant.hpp"
 #include "teleop/netem/delay_model.hpp"
@@ -15,26 +16,12 @@ using testing::AllocationScope;
 
 template <int N>
 dynamics::ArmParams<N> arm() {
-  dynamics::ArmParams<N> p;
-  for (int k = 0; k < N; ++k) {
-    p.mass_kg[k] = 1.0 + 0.1 * k;
-    p.length_m[k] = 1.0 + 0.5 * k;
-  }
-  return p;
+  return testing::sample_arm<N>();
 }
 
 template <int N>
 control::ControllerInput<N> input() {
-  control::ControllerInput<N> in;
-  for (int k = 0; k < N; ++k) {
-    in.q(k) = 0.3 - 0.1 * k;
-    in.dq(k) = 0.2;
-    in.ddq(k) = -0.4;
-    in.q_remote(k) = 0.1 * k;
-    in.dq_remote(k) = -0.1;
-    in.ddq_remote(k) = 0.3;
-  }
-  return in;
+  return testing::sample_input<N>();
 }
 
 TEST(CountingAllocator, SeesAnAllocation) {

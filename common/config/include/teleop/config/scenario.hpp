@@ -37,22 +37,23 @@ struct SideConfig {
   control::FtcParams ftc;
 };
 
-/// A joint torque window; `window_time` = the sinusoids see t - t_start_s.
-struct TorqueWindow {
+/// A time window [t_start_s, t_end_s]; with `window_time` its sinusoids see t - t_start_s.
+struct Window {
   double t_start_s = 0.0, t_end_s = 0.0;
   bool window_time = true;
-  std::vector<Sinusoid> torque_nm;
   bool contains(double t) const noexcept { return t >= t_start_s && t <= t_end_s; }
   double local_time(double t) const noexcept { return window_time ? t - t_start_s : t; }
 };
 
-struct ImpedanceWindow {
-  double t_start_s = 0.0, t_end_s = 0.0;
+/// A joint torque, one sinusoid per joint.
+struct TorqueWindow : Window {
+  std::vector<Sinusoid> torque_nm;
+};
+
+/// An operator's spring-damper hand towards a moving reference.
+struct ImpedanceWindow : Window {
   double stiffness_nm_rad = 20.0, damping_nms_rad = 2.0;
-  bool window_time = true;
   std::vector<Sinusoid> reference_rad;
-  bool contains(double t) const noexcept { return t >= t_start_s && t <= t_end_s; }
-  double local_time(double t) const noexcept { return window_time ? t - t_start_s : t; }
 };
 
 struct OperatorConfig {
