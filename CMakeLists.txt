@@ -22,7 +22,10 @@ find_package(Boost 1.74 REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps 2.9 REQUIRED)
 
+add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(netem)
 

@@ -1,6 +1,7 @@
 # Tests: unit/, integration/, system/ (CTest labels), bench/ (Google Benchmark, not pass/fail).
 add_subdirectory(support)
 add_subdirectory(unit)
+add_subdirectory(integration)
 add_subdirectory(system)
 if(TELEOP_BUILD_BENCH)
   add_subdirectory(bench)

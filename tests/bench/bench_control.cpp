@@ -4,8 +4,8 @@
 
 #include <filesystem>
 
-#include "teleop/config/scenario.hpp"
 #include "fixtures.hpp"
+#include "teleop/config/scenario.hpp"
 #include "teleop/control/aftc.hpp"
 #include "teleop/control/ftc.hpp"
 #include "teleop/dynamics/plant.hpp"

@@ -35,3 +35,10 @@ teleop_add_gtest(test_sim LABEL unit
 teleop_add_gtest(test_report LABEL unit
   SOURCES report/test_report.cpp
   LIBS teleop::report)
+# test_link replaces operator new itself: its own binary.
+teleop_add_gtest(test_link LABEL unit
+  SOURCES netem/test_link.cpp
+  LIBS teleop::netem_models)
+teleop_add_gtest(test_rtps_inspect LABEL unit
+  SOURCES netem/test_rtps_inspect.cpp
+  LIBS teleop::netem)

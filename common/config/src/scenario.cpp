@@ -4,6 +4,7 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -170,53 +171,89 @@ TorqueWindow to_torque_window(const pb::TorqueWindow& w, int dof, Problems& pr,
   return out;
 }
 
-netem::DelayModelConfig to_delay(const pb::DelayModel& d, bool present,
-                                 const netem::DelayModelConfig& paper, double step_s,
+// The delay oneof of a Link or a DelayModel message (same field names) -> DelayModelConfig.
+template <typename Msg>
+netem::DelayModelConfig to_delay(const Msg& d, const netem::DelayModelConfig& paper, double step_s,
                                  std::uint64_t default_seed) {
   netem::DelayModelConfig c = paper;
   c.seed = d.has_seed() ? d.seed() : default_seed;
   c.min_s = d.has_min_s() ? d.min_s() : step_s;
   c.max_s = d.max_s();
-  if (!present) return c;
   using K = netem::DelayModelConfig::Kind;
-  switch (d.model_case()) {
-    case pb::DelayModel::kConstant:
-      c.kind = K::kConstant;
-      c.constant_s = d.constant().delay_s();
-      break;
-    case pb::DelayModel::kUniform:
-      c.kind = K::kUniform;
-      c.uniform_lo_s = d.uniform().lo_s();
-      c.uniform_hi_s = d.uniform().hi_s();
-      break;
-    case pb::DelayModel::kNormal:
-      c.kind = K::kNormal;
-      c.normal_mean_s = d.normal().mean_s();
-      c.normal_stddev_s = d.normal().stddev_s();
-      break;
-    case pb::DelayModel::kPareto:
-      c.kind = K::kPareto;
-      c.pareto_scale_s = d.pareto().scale_s();
-      c.pareto_shape = d.pareto().shape();
-      c.offset_s = d.pareto().offset_s();
-      break;
-    case pb::DelayModel::kPaperJitter: {
-      const pb::PaperJitter& j = d.paper_jitter();
-      c.kind = K::kPaperJitter;
-      // Unset fields keep this direction's paper value (the proto defaults are the forward ones).
-      if (j.has_base_s()) c.base_s = j.base_s();
-      if (j.has_amplitude_s()) c.amplitude_s = j.amplitude_s();
-      if (j.has_omega_rad_s()) c.omega_rad_s = j.omega_rad_s();
-      if (j.has_phase_rad()) c.phase_rad = j.phase_rad();
-      if (j.has_noise_mean_s()) c.noise_mean_s = j.noise_mean_s();
-      if (j.has_noise_variance_s2()) c.noise_variance_s2 = j.noise_variance_s2();
-      if (j.has_hold_s()) c.hold_s = j.hold_s();
-      break;
-    }
-    case pb::DelayModel::MODEL_NOT_SET:
-      break;  // the paper's jitter for this direction
-  }
+  if (d.has_constant()) {
+    c.kind = K::kConstant;
+    c.constant_s = d.constant().delay_s();
+  } else if (d.has_uniform()) {
+    c.kind = K::kUniform;
+    c.uniform_lo_s = d.uniform().lo_s();
+    c.uniform_hi_s = d.uniform().hi_s();
+  } else if (d.has_normal()) {
+    c.kind = K::kNormal;
+    c.normal_mean_s = d.normal().mean_s();
+    c.normal_stddev_s = d.normal().stddev_s();
+  } else if (d.has_pareto()) {
+    c.kind = K::kPareto;
+    c.pareto_scale_s = d.pareto().scale_s();
+    c.pareto_shape = d.pareto().shape();
+    c.offset_s = d.pareto().offset_s();
+  } else if (d.has_paper_jitter()) {
+    const pb::PaperJitter& j = d.paper_jitter();
+    c.kind = K::kPaperJitter;
+    // Unset fields keep this direction's paper value (the proto defaults are the forward ones).
+    if (j.has_base_s()) c.base_s = j.base_s();
+    if (j.has_amplitude_s()) c.amplitude_s = j.amplitude_s();
+    if (j.has_omega_rad_s()) c.omega_rad_s = j.omega_rad_s();
+    if (j.has_phase_rad()) c.phase_rad = j.phase_rad();
+    if (j.has_noise_mean_s()) c.noise_mean_s = j.noise_mean_s();
+    if (j.has_noise_variance_s2()) c.noise_variance_s2 = j.noise_variance_s2();
+    if (j.has_hold_s()) c.hold_s = j.hold_s();
+  }  // none set: the paper's jitter for this direction
   return c;
+}
+
+DirectionConfig to_direction(const pb::Link& l, bool present, const netem::DelayModelConfig& paper,
+                             double step_s, std::uint64_t default_seed, const std::string& base_dir,
+                             const std::string& path, Problems& pr) {
+  DirectionConfig out;
+  netem::LinkConfig& c = out.link;
+  c.seed = l.has_seed() ? l.seed() : default_seed;
+  c.delay = to_delay(l, paper, step_s, c.seed);
+  if (!present) return out;
+  for (int k = 0; k < l.regimes_size(); ++k) {
+    const pb::Regime& r = l.regimes(k);
+    netem::RegimeConfig rc;
+    rc.delay = to_delay(r.delay(), paper, step_s, c.seed + 1000 + static_cast<std::uint64_t>(k));
+    rc.mean_dwell_s = r.mean_dwell_s();
+    c.regimes.push_back(rc);
+  }
+  if (l.has_trace_file()) {
+    std::string file = l.trace_file();
+    if (!file.empty() && file[0] != '/' && !base_dir.empty()) file = base_dir + "/" + file;
+    c.trace_source = file;
+    try {
+      c.trace = netem::load_trace(file);
+    } catch (const ConfigError& e) {
+      pr.add(path + ".trace_file", l.trace_file(), e.what());
+    }
+  }
+  if (l.loss().has_gilbert_elliott()) {
+    const pb::GilbertElliott& g = l.loss().gilbert_elliott();
+    c.loss.kind = netem::LossKind::kGilbertElliott;
+    c.loss.p_good_to_bad = g.p_good_to_bad();
+    c.loss.p_bad_to_good = g.p_bad_to_good();
+    c.loss.loss_good = g.loss_good();
+    c.loss.loss_bad = g.loss_bad();
+  } else if (l.loss().kind_case() == pb::Loss::kBernoulli) {
+    c.loss.kind = netem::LossKind::kBernoulli;
+    c.loss.probability = l.loss().bernoulli();
+  }
+  c.duplicate_probability = l.duplicate_probability();
+  c.outage.start_s = l.outage().start_s();
+  c.outage.duration_s = l.outage().duration_s();
+  c.reorder =
+      l.reorder() == pb::FIFO ? netem::ReorderMode::kFifo : netem::ReorderMode::kIndependent;
+  out.all_traffic = l.scope() == pb::ALL;
+  return out;
 }
 
 }  // namespace
@@ -313,21 +350,32 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
 
   const pb::Network& net = s.network();
   const double h = sim.step_s();
+  const std::string base_dir = std::filesystem::path(source).parent_path().string();
   out.network.forward =
-      to_delay(net.forward(), net.has_forward(), netem::DelayModelConfig::paper_forward(), h, 1);
+      to_direction(net.forward(), net.has_forward(), netem::DelayModelConfig::paper_forward(), h, 1,
+                   base_dir, "network.forward", pr);
   out.network.backward =
-      to_delay(net.backward(), net.has_backward(), netem::DelayModelConfig::paper_backward(), h, 2);
+      to_direction(net.backward(), net.has_backward(), netem::DelayModelConfig::paper_backward(), h,
+                   2, base_dir, "network.backward", pr);
   out.network.shared_noise = net.shared_noise();
-  if (net.shared_noise()) out.network.backward.seed = out.network.forward.seed;
+  if (net.shared_noise()) {
+    out.network.backward.link.delay.seed = out.network.forward.link.delay.seed;
+  }
   out.network.channel =
       net.channel() == pb::PACKET ? ChannelSemantics::kPacket : ChannelSemantics::kPaper;
-  Problems fwd, bwd;
-  out.network.forward.validate(fwd);
-  out.network.backward.validate(bwd);
-  pr.merge(fwd, "network.forward");
-  pr.merge(bwd, "network.backward");
-  if (out.network.channel == ChannelSemantics::kPacket) {
-    pr.add("network.channel", "PACKET", "not implemented yet in teleop-sim (use PAPER)");
+  for (const auto& [dir, name] : {std::pair{&out.network.forward, "network.forward"},
+                                  std::pair{&out.network.backward, "network.backward"}}) {
+    Problems lp;
+    dir->link.validate(lp);
+    pr.merge(lp, name);
+    const netem::LinkConfig& l = dir->link;
+    if (out.network.channel == ChannelSemantics::kPaper &&
+        (l.loss.kind != netem::LossKind::kNone || l.duplicate_probability > 0 ||
+         l.outage.duration_s > 0)) {
+      pr.add(std::string(name), "",
+             "loss, duplication and outages need network.channel: PACKET "
+             "(the paper's channel has no packets to lose)");
+    }
   }
 
   const pb::Metrics& m = s.metrics();

@@ -9,6 +9,7 @@
 #include "teleop/netem/delay_model.hpp"
 #include "teleop/recording/recording.hpp"
 #include "teleop/scenario/external.hpp"
+#include "teleop/sim/packet_channel.hpp"
 #include "teleop/sim/paper_channel.hpp"
 #include "teleop/sim/trajectory_csv.hpp"
 
@@ -73,12 +74,26 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
   plant_m.set_state(to_vec<N>(sc.master.q0_rad), to_vec<N>(sc.master.dq0_rad_s));
   plant_s.set_state(to_vec<N>(sc.slave.q0_rad), to_vec<N>(sc.slave.dq0_rad_s));
 
-  const netem::DelayModel delay_fwd(sc.network.forward), delay_bwd(sc.network.backward);
   Sample<N> init_m, init_s;
   init_m.q = plant_m.q();
   init_s.q = plant_s.q();
-  PaperChannel<N> to_slave(h, sc.network.forward.max_s, init_m);    // carries master samples
-  PaperChannel<N> to_master(h, sc.network.backward.max_s, init_s);  // carries slave samples
+  const netem::LinkConfig& link_fwd = sc.network.forward.link;
+  const netem::LinkConfig& link_bwd = sc.network.backward.link;
+  const double max_fwd = max_delay_s(link_fwd), max_bwd = max_delay_s(link_bwd);
+  const bool packet = sc.network.channel == config::ChannelSemantics::kPacket;
+  // Paper semantics: the delay model read at the receiver's time. Packet semantics: each sample
+  // its own fate at send time, exactly what the shim does on the wire.
+  netem::Link delay_fwd(link_fwd), delay_bwd(link_bwd);
+  PaperChannel<N> to_slave(h, max_fwd, init_m);   // carries master samples
+  PaperChannel<N> to_master(h, max_bwd, init_s);  // carries slave samples
+  auto capacity = [h](double max_s) { return 2 * static_cast<std::size_t>(max_s / h + 4); };
+  PacketChannel<N> pk_to_slave(link_fwd, init_m, capacity(max_fwd));
+  PacketChannel<N> pk_to_master(link_bwd, init_s, capacity(max_bwd));
+  std::vector<netem::TraceRow> trace_fwd, trace_bwd;  // per-packet fates, packet mode
+  if (packet) {
+    trace_fwd.reserve(static_cast<std::size_t>(steps));
+    trace_bwd.reserve(static_cast<std::size_t>(steps));
+  }
 
   scenario::Operator<N> op(sc.op);
   scenario::Environment<N> env(sc.environment);
@@ -97,7 +112,7 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
   header.controller = config::to_string(sc.controller);
   header.dof = N;
   header.step_s = h;
-  header.seed = sc.network.forward.seed;
+  header.seed = sc.network.forward.link.seed;
   header.late_from_s = sc.metrics.late_from_s;
   header.settle_tol_rad = sc.metrics.settle_tol_rad;
   header.bound_limit = sc.metrics.bound_limit;
@@ -116,10 +131,19 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
   for (long k = 0; k < steps; ++k) {
     const double t = static_cast<double>(k) * h;
     const std::uint64_t idx = static_cast<std::uint64_t>(k);
-    const double dTm = delay_fwd.delay_s(idx, t);  // master -> slave
-    const double dTs = delay_bwd.delay_s(idx, t);  // slave -> master
-    const Sample<N> from_s = to_master.read(k, dTs);
-    const Sample<N> from_m = to_slave.read(k, dTm);
+    double dTm, dTs;  // master -> slave, slave -> master
+    Sample<N> from_s, from_m;
+    if (packet) {
+      from_s = pk_to_master.receive(t);
+      from_m = pk_to_slave.receive(t);
+      dTm = pk_to_slave.age_s(t);
+      dTs = pk_to_master.age_s(t);
+    } else {
+      dTm = delay_fwd.delay_s(idx, t);
+      dTs = delay_bwd.delay_s(idx, t);
+      from_s = to_master.read(k, dTs);
+      from_m = to_slave.read(k, dTm);
+    }
 
     in_m.q = plant_m.q();
     in_m.dq = plant_m.dq();
@@ -156,8 +180,15 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
     ss.q = in_s.q;
     ss.dq = in_s.dq;
     ss.ddq = plant_s.ddq();
-    to_slave.push(sm);
-    to_master.push(ss);
+    if (packet) {
+      const netem::Decision& df = pk_to_slave.send(k, t, sm);
+      trace_fwd.push_back({t, df.delay_s, df.drop != netem::DropReason::kNone});
+      const netem::Decision& db = pk_to_master.send(k, t, ss);
+      trace_bwd.push_back({t, db.delay_s, db.drop != netem::DropReason::kNone});
+    } else {
+      to_slave.push(sm);
+      to_master.push(ss);
+    }
 
     copy<N>(out_m.e, rec.em);
     copy<N>(out_s.e, rec.es);
@@ -192,6 +223,10 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
   writer.close();
   csv.close();
   result.metrics = metrics.finish();
+  if (packet) {  // replayable on the wire or here (netem trace format)
+    netem::save_trace((fs::path(opt.out_dir) / "packets_forward.csv").string(), trace_fwd);
+    netem::save_trace((fs::path(opt.out_dir) / "packets_backward.csv").string(), trace_bwd);
+  }
   std::FILE* f = std::fopen(result.metrics_path.c_str(), "w");
   if (!f) throw std::runtime_error(result.metrics_path + ": cannot create");
   const std::string json = to_json(result.metrics);
@@ -203,8 +238,12 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
 }  // namespace
 
 void apply_seed(config::Scenario& sc, std::uint64_t seed) {
-  sc.network.forward.seed = seed;
-  sc.network.backward.seed = sc.network.shared_noise ? seed : seed + 1;
+  // The delay models and the links (loss, duplication, regimes) take the same seeds.
+  config::DirectionConfig& f = sc.network.forward;
+  config::DirectionConfig& b = sc.network.backward;
+  f.link.seed = f.link.delay.seed = seed;
+  b.link.seed = seed + 1;
+  b.link.delay.seed = sc.network.shared_noise ? seed : seed + 1;
 }
 
 SimResult run(const config::Scenario& scenario, const SimOptions& options) {

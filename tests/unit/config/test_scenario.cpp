@@ -64,13 +64,13 @@ TEST(Scenario, ShippedFilesLoadWithTheSpecValues) {
   EXPECT_DOUBLE_EQ(c1.master.aftc.delta, 0.01);
   EXPECT_DOUBLE_EQ(c1.master.aftc.gamma, 20.0);
   EXPECT_DOUBLE_EQ(c1.slave.ftc.gamma, 1.5);
-  EXPECT_EQ(c1.network.forward.kind, netem::DelayModelConfig::Kind::kPaperJitter);
-  EXPECT_DOUBLE_EQ(c1.network.forward.base_s, 0.4);
-  EXPECT_DOUBLE_EQ(c1.network.backward.omega_rad_s, 3.0);
-  EXPECT_DOUBLE_EQ(c1.network.backward.noise_variance_s2, 0.02);
-  EXPECT_DOUBLE_EQ(c1.network.forward.min_s, 0.001);  // defaults to h
-  EXPECT_EQ(c1.network.forward.seed, 1u);
-  EXPECT_EQ(c1.network.backward.seed, 2u);
+  EXPECT_EQ(c1.network.forward.link.delay.kind, netem::DelayModelConfig::Kind::kPaperJitter);
+  EXPECT_DOUBLE_EQ(c1.network.forward.link.delay.base_s, 0.4);
+  EXPECT_DOUBLE_EQ(c1.network.backward.link.delay.omega_rad_s, 3.0);
+  EXPECT_DOUBLE_EQ(c1.network.backward.link.delay.noise_variance_s2, 0.02);
+  EXPECT_DOUBLE_EQ(c1.network.forward.link.delay.min_s, 0.001);  // defaults to h
+  EXPECT_EQ(c1.network.forward.link.seed, 1u);
+  EXPECT_EQ(c1.network.backward.link.seed, 2u);
 
   const Scenario c2 = load_scenario(kDir + "case2_human_operator.pbtxt");
   ASSERT_EQ(c2.op.torque.size(), 1u);
@@ -94,7 +94,7 @@ TEST(Scenario, DefaultsFillOmittedGainsAndNetwork) {
   EXPECT_DOUBLE_EQ(s.master.aftc.phi, 0.01);
   EXPECT_EQ(s.master.aftc.cheb_order, 3);
   EXPECT_DOUBLE_EQ(s.slave.ftc.K, 5.0);
-  EXPECT_DOUBLE_EQ(s.network.backward.base_s, 0.3);  // the paper's backward channel
+  EXPECT_DOUBLE_EQ(s.network.backward.link.delay.base_s, 0.3);  // the paper's backward channel
   EXPECT_DOUBLE_EQ(s.master.plant.gravity_mps2, 9.81);
   EXPECT_EQ(s.master.dq0_rad_s, std::vector<double>({0.0, 0.0}));
 }
@@ -102,7 +102,7 @@ TEST(Scenario, DefaultsFillOmittedGainsAndNetwork) {
 TEST(Scenario, SharedNoiseCopiesTheSeed) {
   const Scenario s =
       parse_scenario(compose("", "", "network { shared_noise: true forward { seed: 7 } }"), "x");
-  EXPECT_EQ(s.network.backward.seed, 7u);
+  EXPECT_EQ(s.network.backward.link.delay.seed, 7u);
 }
 
 TEST(ScenarioErrors, MissingFile) {
@@ -154,9 +154,9 @@ TEST(ScenarioErrors, EachConstraintOfSection12) {
       {"", "", "", "dof: 2", "dof: 4", "dof = 4: must be 2 or 3"},
       {"", "", "simulation { step_s: 0 }", "", "", "simulation.step_s = 0: must be in (0, 0.1)"},
       {"", "", "network { forward { constant { delay_s: -0.1 } } }", "", "",
-       "network.forward.constant_s = -0.1"},
+       "network.forward.delay.constant_s = -0.1"},
       {"", "", "network { backward { paper_jitter { noise_variance_s2: -1 } } }", "", "",
-       "network.backward.noise_variance_s2 = -1"},
+       "network.backward.delay.noise_variance_s2 = -1"},
       {"", "", "operator { torque { t_start_s: 5 t_end_s: 4 torque_nm {} torque_nm {} } }", "", "",
        "operator.torque[0].t_end_s = 4: must be >= t_start_s = 5"},
       {"", "", "operator { torque { t_start_s: 1 t_end_s: 4 torque_nm {} } }", "", "",

@@ -9,6 +9,7 @@
 #include "teleop/control/controller_io.hpp"
 #include "teleop/control/params.hpp"
 #include "teleop/netem/delay_model.hpp"
+#include "teleop/netem/link.hpp"
 
 namespace teleop::config {
 
@@ -72,9 +73,23 @@ struct EnvironmentConfig {
   std::vector<TorqueWindow> torque;
 };
 
+/// A link with only the delay model (no loss): the paper's channel.
+inline netem::LinkConfig paper_link(const netem::DelayModelConfig& delay) {
+  netem::LinkConfig l;
+  l.delay = delay;
+  l.seed = delay.seed;
+  return l;
+}
+
+/// One direction: the link model and whether the shim delays all traffic (discovery too).
+struct DirectionConfig {
+  netem::LinkConfig link;
+  bool all_traffic = false;
+};
+
 struct NetworkConfig {
-  netem::DelayModelConfig forward = netem::DelayModelConfig::paper_forward();    ///< dT_m
-  netem::DelayModelConfig backward = netem::DelayModelConfig::paper_backward();  ///< dT_s
+  DirectionConfig forward{paper_link(netem::DelayModelConfig::paper_forward()), false};    ///< dT_m
+  DirectionConfig backward{paper_link(netem::DelayModelConfig::paper_backward()), false};  ///< dT_s
   ChannelSemantics channel = ChannelSemantics::kPaper;
   bool shared_noise = false;  ///< both directions use the forward seed
 };
