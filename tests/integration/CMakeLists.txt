@@ -2,6 +2,6 @@
 # "integration").
 include(GoogleTest)
 add_executable(test_shim test_shim.cpp)
-target_link_libraries(test_shim PRIVATE teleop::netem teleop::idl teleop::test_support
+target_link_libraries(test_shim PRIVATE teleop::netem teleop::idl teleop::sim teleop::config teleop::test_support
                                         GTest::gtest_main teleop::warnings)
 gtest_discover_tests(test_shim DISCOVERY_MODE PRE_TEST PROPERTIES LABELS integration TIMEOUT 120)

@@ -278,3 +278,78 @@ TEST(ShimConfig, BadModelsAreRejectedAtConfigurationTime) {
 
 }  // namespace
 }  // namespace teleop::netem
+
+#include "teleop/config/scenario.hpp"
+#include "teleop/sim/sim.hpp"
+
+namespace teleop::netem {
+namespace {
+
+TEST(ShimVsSim, SameSeedSamePerPacketFatesInTeleopSimAndOnTheWire) {
+  // One scenario: the paper's forward jitter, independent reordering, 10 % Bernoulli loss, 2 %
+  // duplicates, packet channel, 3 s. teleop-sim writes each packet's fate; the shim, configured
+  // from the same file, decides for the real datagrams.
+  const std::string text = R"(
+dof: 2
+simulation { duration_s: 3 }
+master { plant { mass_kg: [1.2, 1.1] length_m: [1, 2] } nominal { mass_kg: [1, 1] length_m: [1, 2] } q0_rad: [0.5, 0.5] }
+slave  { plant { mass_kg: [1.3, 1.2] length_m: [1, 2] } nominal { mass_kg: [1, 1] length_m: [1, 2] } q0_rad: [0, 0] }
+network {
+  channel: PACKET
+  forward { paper_jitter {} seed: 11 loss { bernoulli: 0.1 } duplicate_probability: 0.02 }
+}
+)";
+  const config::Scenario sc = config::parse_scenario(text, "packet-test");
+  sim::SimOptions so;
+  so.out_dir = (std::filesystem::temp_directory_path() / ("teleop-packets-" + std::to_string(getpid()))).string();
+  sim::run(sc, so);
+  const std::vector<TraceRow> sim_rows = load_trace(so.out_dir + "/packets_forward.csv");
+  std::filesystem::remove_all(so.out_dir);
+  ASSERT_EQ(sim_rows.size(), 3000u);
+
+  ShimOptions o;
+  o.link = sc.network.forward.link;
+  o.interfaces = {"127.0.0.1"};
+  const RunResult r = run_through_shim(o, 9, "vs_sim", 3000);
+  std::map<std::uint64_t, const GroundTruth*> wire;
+  for (const GroundTruth& g : r.truth) {
+    if (!g.duplicate) wire[g.index] = &g;
+  }
+  ASSERT_EQ(wire.size(), 3000u);
+  size_t same_fate = 0, same_delay = 0, delivered = 0;
+  for (size_t k = 0; k < sim_rows.size(); ++k) {
+    const GroundTruth& g = *wire.at(k);
+    const bool wire_drop = g.drop != DropReason::kNone;
+    if (wire_drop == sim_rows[k].drop) ++same_fate;
+    if (wire_drop || sim_rows[k].drop) continue;
+    ++delivered;
+    const double d = static_cast<double>(g.due_ns - g.arrival_ns) * 1e-9;
+    if (std::abs(d - sim_rows[k].delay_s) <= 1e-3) ++same_delay;
+  }
+  // Loss is decided per datagram index: identical. Delays follow the send time, which on the
+  // wire is paced to about 0.1 ms: a datagram that crosses a 0.1 s noise window differently may
+  // differ, a handful at most.
+  EXPECT_EQ(same_fate, 3000u);
+  EXPECT_GE(static_cast<double>(same_delay), 0.98 * static_cast<double>(delivered))
+      << same_delay << " of " << delivered;
+  EXPECT_NEAR(static_cast<double>(r.stats.dropped), 300.0, 60.0);
+  std::printf("sim vs wire: %zu of 3000 fates equal, %zu of %zu delays within 1 ms\n", same_fate,
+              same_delay, delivered);
+}
+
+TEST(Shim, ScopeAllDelaysDiscoveryToo) {
+  ShimOptions o = options(constant(0.25));
+  o.scope = Scope::kAll;
+  Shim shim(o);
+  DdsPair pair(domain_for(10), topic_name("scope"), &shim);
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(pair.wait_matched(std::chrono::seconds(20)));
+  const double match_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const ShimStats s = shim.stats();
+  EXPECT_EQ(s.passed_through, 0u);      // nothing bypasses the delay
+  EXPECT_GT(s.user_datagrams, 0u);      // discovery datagrams went through the model
+  EXPECT_GE(match_s, 0.25);             // the receiver heard the sender 0.25 s late at least
+}
+
+}  // namespace
+}  // namespace teleop::netem

@@ -259,3 +259,65 @@ TEST(Signals, SigtermStopsCleanlyWithCompleteOutputs) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(BadInput, NetworkModelsAreRejectedWithExitTwo) {
+  fs::create_directories(kOut);
+  const fs::path bad_trace = kOut / "bad_trace.csv";
+  std::ofstream(bad_trace) << "t_send_s,delay_s\n0.0,0.1\n0.5,0.2\n1.0,oops\n";
+  std::string text = slurp(kScenarios + "case1_free_motion.pbtxt");
+  text.replace(text.find("channel: PAPER"), 14, "channel: PACKET");
+  text.replace(text.find("forward  { paper_jitter { base_s: 0.4 amplitude_s: 0.3 omega_rad_s: 2 } seed: 1 }"),
+               83, "forward { constant { delay_s: -0.2 } loss { bernoulli: 1.5 } }");
+  text.replace(text.find("backward { paper_jitter { base_s: 0.3 amplitude_s: 0.2 omega_rad_s: 3 } seed: 2 }"),
+               83, "backward { trace_file: \"" + bad_trace.string() + "\" duplicate_probability: -0.1 }");
+  const fs::path scenario = kOut / "bad_network.pbtxt";
+  std::ofstream(scenario) << text;
+  CommandResult r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + scenario.string() +
+                        " --out " + (kOut / "bad_network").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  for (const std::string& want :
+       {std::string("network.forward.delay.constant_s = -0.2"),
+        std::string("network.forward.loss.probability = 1.5"),
+        std::string("network.backward.duplicate_probability = -0.1"),
+        bad_trace.string() + ":4: expected t_send_s,delay_s or t_send_s,drop, got '1.0,oops'"}) {
+    EXPECT_NE(r.output.find(want), std::string::npos) << want << "\n" << r.output;
+  }
+  // A missing trace file is named too.
+  text.replace(text.find(bad_trace.string()), bad_trace.string().size(), "/nonexistent/trace.csv");
+  std::ofstream(scenario) << text;
+  r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + scenario.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("/nonexistent/trace.csv: cannot open"), std::string::npos) << r.output;
+}
+
+TEST(PacketChannel, Case1OverThePacketChannelWithLoss) {
+  // The same case with each sample's own delay, 5 % loss and reordering, as on the wire.
+  fs::create_directories(kOut);
+  std::string text = slurp(kScenarios + "case1_free_motion.pbtxt");
+  text.replace(text.find("channel: PAPER"), 14, "channel: PACKET");
+  text.replace(text.find("seed: 1 }"), 9, "seed: 1 loss { bernoulli: 0.05 } }");
+  const fs::path scenario = kOut / "case1_packet.pbtxt";
+  std::ofstream(scenario) << text;
+  const fs::path dir = kOut / "case1-packet";
+  const CommandResult r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + scenario.string() +
+                              " --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Json m = teleop::testing::read_json_file((dir / "metrics.json").string());
+  EXPECT_TRUE(m["bounded"].b);
+  EXPECT_LE(m["rms_error_late_rad"].num(), 0.05);
+  // The per-packet fates are written and replayable; about 5 % of the forward packets dropped.
+  std::ifstream in(dir / "packets_forward.csv");
+  std::string line;
+  size_t rows = 0, drops = 0;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    ++rows;
+    if (line.find("drop") != std::string::npos) ++drops;
+  }
+  EXPECT_EQ(rows, 30000u);
+  EXPECT_NEAR(static_cast<double>(drops) / static_cast<double>(rows), 0.05, 0.01);
+}
+
+}  // namespace

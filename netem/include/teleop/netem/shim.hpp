@@ -55,7 +55,7 @@ struct GroundTruth {
 
 /// Counters (monotonic) and the release-lateness histogram.
 struct ShimStats {
-  std::uint64_t user_datagrams = 0;  ///< user data seen (each gets a model decision)
+  std::uint64_t user_datagrams = 0;  ///< datagrams in the scope (each gets a model decision)
   std::uint64_t passed_through = 0;  ///< outside the scope, or oversize
   std::uint64_t oversize = 0;
   std::uint64_t dropped = 0;         ///< by the model (loss, outage, trace)
