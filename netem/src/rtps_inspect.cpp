@@ -17,12 +17,12 @@ std::uint16_t u16(const std::uint8_t* p, bool little) noexcept {
 }
 
 std::uint32_t u32(const std::uint8_t* p, bool little) noexcept {
-  return little ? static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
-                      (static_cast<std::uint32_t>(p[2]) << 16) |
-                      (static_cast<std::uint32_t>(p[3]) << 24)
-                : (static_cast<std::uint32_t>(p[0]) << 24) |
-                      (static_cast<std::uint32_t>(p[1]) << 16) |
-                      (static_cast<std::uint32_t>(p[2]) << 8) | static_cast<std::uint32_t>(p[3]);
+  return little
+             ? static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
+                   (static_cast<std::uint32_t>(p[2]) << 16) |
+                   (static_cast<std::uint32_t>(p[3]) << 24)
+             : (static_cast<std::uint32_t>(p[0]) << 24) | (static_cast<std::uint32_t>(p[1]) << 16) |
+                   (static_cast<std::uint32_t>(p[2]) << 8) | static_cast<std::uint32_t>(p[3]);
 }
 
 }  // namespace

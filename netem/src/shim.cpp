@@ -2,22 +2,21 @@
 // time by calling the next receiver, as the UDP receive thread would have.
 #include "teleop/netem/shim.hpp"
 
+#include <fastdds/rtps/transport/ChainingTransport.h>
+#include <fastdds/rtps/transport/ChainingTransportDescriptor.h>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <sys/prctl.h>
 #include <time.h>
 
 #include <algorithm>
-#include <cmath>
-#include <cstring>
-#include <mutex>
-#include <thread>
-
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <cmath>
+#include <cstring>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
-#include <fastdds/rtps/transport/ChainingTransport.h>
-#include <fastdds/rtps/transport/ChainingTransportDescriptor.h>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <mutex>
+#include <thread>
 
 #include "teleop/netem/rtps_inspect.hpp"
 #include "teleop/netem/spsc_ring.hpp"
@@ -99,7 +98,8 @@ class ShimCore {
     clock_gettime(CLOCK_REALTIME, &rt);
     const std::int64_t arrival_rt = static_cast<std::int64_t>(rt.tv_sec) * 1000000000 + rt.tv_nsec;
 
-    bool wake = false;
+    bool wake = false, deliver_inline = false;
+    Entry inline_entry;
     {
       std::lock_guard<std::mutex> lock(mu_);
       if (stopped_) return;
@@ -126,8 +126,13 @@ class ShimCore {
       if (d.drop != DropReason::kNone) {
         dropped_.fetch_add(1, std::memory_order_relaxed);
         e.drop = d.drop;
-        e.due_ns = arrival_ns;  // logged by the thread at once
-        wake |= push(e);
+        log_locked(truth_of(e));
+      } else if (!d.duplicate && d.delay_s <= 0.0 && heap_.empty()) {
+        // Due now and nothing queued before it: hand it over on this thread, as without the shim
+        // (no copy, no thread switch). Logged after the delivery.
+        e.due_ns = arrival_ns;
+        deliver_inline = true;
+        inline_entry = e;
       } else {
         e.due_ns = arrival_ns + static_cast<std::int64_t>(std::llround(d.delay_s * 1e9));
         const int copies = d.duplicate ? 2 : 1;
@@ -137,8 +142,7 @@ class ShimCore {
             Entry full = e;
             full.drop = DropReason::kLoss;
             full.queue_full = true;
-            full.due_ns = arrival_ns;
-            wake |= push(full);
+            log_locked(truth_of(full));
             continue;
           }
           e.slot = free_.back();
@@ -153,6 +157,11 @@ class ShimCore {
       if (in_flight > high_water_.load(std::memory_order_relaxed)) {
         high_water_.store(in_flight, std::memory_order_relaxed);
       }
+    }
+    if (deliver_inline) {
+      const GroundTruth g = deliver(inline_entry, data, false);
+      std::lock_guard<std::mutex> lock(mu_);
+      log_locked(g);
     }
     // Re-arm the timer on the shim's own thread when the new datagram is due before the one the
     // timer waits for (Asio recycles the handler memory: no allocation in steady state).
@@ -173,7 +182,10 @@ class ShimCore {
     s.released_late = late_.load();
     s.log_overflow = log_overflow_.load();
     s.queue_high_water = high_water_.load();
-    for (std::size_t k = 0; k < s.lateness_us_log2.size(); ++k) s.lateness_us_log2[k] = hist_[k].load();
+    s.thread_cpu_ns = cpu_ns_.load();
+    s.delivery_cpu_ns = delivery_cpu_ns_.load();
+    for (std::size_t k = 0; k < s.lateness_us_log2.size(); ++k)
+      s.lateness_us_log2[k] = hist_[k].load();
     return s;
   }
 
@@ -245,14 +257,21 @@ class ShimCore {
         if (!heap_.empty()) next_due = heap_.front().due_ns;
         armed_due_ns_ = next_due;
       }
-      for (std::size_t k = 0; k < n; ++k) deliver(batch[k]);
+      GroundTruth truths[kBatch];
+      for (std::size_t k = 0; k < n; ++k) truths[k] = deliver(batch[k], slot(batch[k].slot), true);
       if (n > 0) {
         std::lock_guard<std::mutex> lock(mu_);
         for (std::size_t k = 0; k < n; ++k) {
-          if (batch[k].slot >= 0) free_.push_back(batch[k].slot);
+          free_.push_back(batch[k].slot);
+          log_locked(truths[k]);
         }
       }
       if (n == kBatch) continue;  // more may be due already
+      timespec cpu{};
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu);
+      cpu_ns_.store(static_cast<std::uint64_t>(cpu.tv_sec) * 1000000000u +
+                        static_cast<std::uint64_t>(cpu.tv_nsec),
+                    std::memory_order_relaxed);
       if (next_due == INT64_MAX) return;
       if (next_due <= ns_since_epoch(Clock::now())) continue;
       timer_.expires_at(epoch_ + std::chrono::nanoseconds(next_due));
@@ -263,7 +282,7 @@ class ShimCore {
     }
   }
 
-  void deliver(const Entry& e) {
+  static GroundTruth truth_of(const Entry& e) noexcept {
     GroundTruth g;
     g.index = e.index;
     g.writer_sn = e.writer_sn;
@@ -274,19 +293,37 @@ class ShimCore {
     g.drop = e.drop;
     g.duplicate = e.duplicate;
     g.queue_full = e.queue_full;
-    if (e.slot >= 0) {
-      e.rx->OnDataReceived(slot(e.slot), e.size, e.local, e.remote);
-      const std::int64_t released = ns_since_epoch(Clock::now());
-      g.due_ns = e.due_ns;
-      g.release_ns = released;
-      released_.fetch_add(1, std::memory_order_relaxed);
-      const std::int64_t late_ns = std::max<std::int64_t>(0, released - e.due_ns);
-      if (late_ns > 1000000) late_.fetch_add(1, std::memory_order_relaxed);
-      std::size_t bucket = 0;
-      for (std::int64_t us = late_ns / 1000; us > 1 && bucket + 1 < hist_.size(); us >>= 1) ++bucket;
-      hist_[bucket].fetch_add(1, std::memory_order_relaxed);
-    }
+    return g;
+  }
+
+  // The log has one producer at a time: every push happens under mu_.
+  void log_locked(const GroundTruth& g) noexcept {
     if (!log_.push(g)) log_overflow_.fetch_add(1, std::memory_order_relaxed);
+  }
+
+  // Hands one datagram to Fast DDS and scores the release. `on_shim_thread`: also account the
+  // CPU time Fast DDS spends inside the delivery (it would otherwise be its receive thread's).
+  GroundTruth deliver(const Entry& e, const std::uint8_t* payload, bool on_shim_thread) {
+    GroundTruth g = truth_of(e);
+    timespec c0{}, c1{};
+    if (on_shim_thread) clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
+    e.rx->OnDataReceived(payload, e.size, e.local, e.remote);
+    if (on_shim_thread) {
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
+      delivery_cpu_ns_.fetch_add(static_cast<std::uint64_t>((c1.tv_sec - c0.tv_sec) * 1000000000L +
+                                                            (c1.tv_nsec - c0.tv_nsec)),
+                                 std::memory_order_relaxed);
+    }
+    const std::int64_t released = ns_since_epoch(Clock::now());
+    g.due_ns = e.due_ns;
+    g.release_ns = released;
+    released_.fetch_add(1, std::memory_order_relaxed);
+    const std::int64_t late_ns = std::max<std::int64_t>(0, released - e.due_ns);
+    if (late_ns > 1000000) late_.fetch_add(1, std::memory_order_relaxed);
+    std::size_t bucket = 0;
+    for (std::int64_t us = late_ns / 1000; us > 1 && bucket + 1 < hist_.size(); us >>= 1) ++bucket;
+    hist_[bucket].fetch_add(1, std::memory_order_relaxed);
+    return g;
   }
 
   ShimOptions opt_;
@@ -304,7 +341,8 @@ class ShimCore {
   bool stopped_ = false;
 
   std::atomic<std::uint64_t> user_{0}, passed_{0}, oversize_{0}, dropped_{0}, dropped_full_{0},
-      duplicated_{0}, released_{0}, late_{0}, log_overflow_{0}, high_water_{0};
+      duplicated_{0}, released_{0}, late_{0}, log_overflow_{0}, high_water_{0}, cpu_ns_{0},
+      delivery_cpu_ns_{0};
   std::array<std::atomic<std::uint64_t>, 24> hist_{};
 
   boost::asio::io_context io_;
@@ -371,7 +409,9 @@ void Shim::attach(eprosima::fastdds::dds::DomainParticipantQos& qos) {
   qos.transport().user_transports.push_back(std::make_shared<ShimTransportDescriptor>(udp, core_));
 }
 
-std::size_t Shim::drain(GroundTruth* out, std::size_t max) noexcept { return core_->drain(out, max); }
+std::size_t Shim::drain(GroundTruth* out, std::size_t max) noexcept {
+  return core_->drain(out, max);
+}
 ShimStats Shim::stats() const noexcept { return core_->stats(); }
 std::chrono::steady_clock::time_point Shim::epoch() const noexcept { return core_->epoch(); }
 

@@ -22,12 +22,15 @@ constexpr auto kPeriod = std::chrono::milliseconds(1);
 
 int domain_for(int test) { return static_cast<int>((getpid() * 7 + test) % 200) + 10; }
 
-std::string topic_name(const char* name) { return std::string("shim_") + name + "_" + std::to_string(getpid()); }
+std::string topic_name(const char* name) {
+  return std::string("shim_") + name + "_" + std::to_string(getpid());
+}
 
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return NAN;
   std::sort(v.begin(), v.end());
-  const size_t idx = std::min(v.size() - 1, static_cast<size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1);
+  const size_t idx =
+      std::min(v.size() - 1, static_cast<size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1);
   return v[idx];
 }
 
@@ -67,7 +70,8 @@ RunResult run_through_shim(const ShimOptions& opt, int test, const char* name,
     while (std::chrono::steady_clock::now() < deadline) {
       const ShimStats s = shim.stats();
       if (s.user_datagrams >= samples &&
-          s.released + s.dropped + s.dropped_queue_full >= s.user_datagrams + s.duplicated) break;
+          s.released + s.dropped + s.dropped_queue_full >= s.user_datagrams + s.duplicated)
+        break;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     // Every release is now handed to Fast DDS; wait explicitly for the ones a BEST_EFFORT
@@ -85,7 +89,8 @@ RunResult run_through_shim(const ShimOptions& opt, int test, const char* name,
 }
 
 // |measured - recorded| per received sample, joined on the RTPS sequence number.
-std::vector<double> delay_errors_ms(const RunResult& r, std::vector<double>* measured_ms = nullptr) {
+std::vector<double> delay_errors_ms(const RunResult& r,
+                                    std::vector<double>* measured_ms = nullptr) {
   std::map<std::uint64_t, const GroundTruth*> by_sn;
   for (const GroundTruth& g : r.truth) {
     if (g.drop == DropReason::kNone && !g.duplicate) by_sn[g.writer_sn] = &g;
@@ -126,8 +131,9 @@ TEST(Shim, ConstantDelayMatchesWhatSamplesExperienced) {
   EXPECT_NEAR(percentile(measured, 0.5), 300.0, 2.0);
   EXPECT_EQ(r.stats.dropped, 0u);
   EXPECT_GE(r.stats.queue_high_water, 250u);  // ~300 datagrams in flight
-  std::printf("constant 0.3 s: n = %zu, |measured - recorded| p50 %.3f ms p99 %.3f ms max %.3f ms\n",
-              err.size(), percentile(err, 0.5), percentile(err, 0.99), percentile(err, 1.0));
+  std::printf(
+      "constant 0.3 s: n = %zu, |measured - recorded| p50 %.3f ms p99 %.3f ms max %.3f ms\n",
+      err.size(), percentile(err, 0.5), percentile(err, 0.99), percentile(err, 1.0));
 }
 
 TEST(Shim, PaperJitterMatchesWhatSamplesExperienced) {
@@ -139,13 +145,17 @@ TEST(Shim, PaperJitterMatchesWhatSamplesExperienced) {
   EXPECT_LE(percentile(err, 0.99), 2.0);
   // The delays spread over hundreds of ms, as the paper's model does.
   EXPECT_GT(percentile(measured, 0.95) - percentile(measured, 0.05), 150.0);
-  std::printf("paper jitter: delivered %zu of %llu, |err| p99 %.3f ms, delay p5 %.0f p50 %.0f p95 %.0f ms\n",
-              err.size(), static_cast<unsigned long long>(kSamples), percentile(err, 0.99),
-              percentile(measured, 0.05), percentile(measured, 0.5), percentile(measured, 0.95));
+  std::printf(
+      "paper jitter: delivered %zu of %llu, |err| p99 %.3f ms, delay p5 %.0f p50 %.0f p95 %.0f "
+      "ms\n",
+      err.size(), static_cast<unsigned long long>(kSamples), percentile(err, 0.99),
+      percentile(measured, 0.05), percentile(measured, 0.5), percentile(measured, 0.95));
 }
 
 TEST(Shim, ReplayedTraceIsApplied) {
-  const std::string path = (std::filesystem::temp_directory_path() / ("trace_" + std::to_string(getpid()) + ".csv")).string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("trace_" + std::to_string(getpid()) + ".csv"))
+          .string();
   std::vector<TraceRow> rows;
   for (int k = 0; k < 60; ++k) {
     const double t = 0.1 * k;
@@ -212,7 +222,8 @@ TEST(Shim, FifoNeverReorders) {
   EXPECT_EQ(releases, kSamples);
   // Nothing overtakes, so Fast DDS best-effort drops nothing: every sample arrives, in order.
   ASSERT_EQ(r.received.size(), kSamples);
-  for (size_t k = 1; k < r.received.size(); ++k) EXPECT_GT(r.received[k].writer_sn, r.received[k - 1].writer_sn);
+  for (size_t k = 1; k < r.received.size(); ++k)
+    EXPECT_GT(r.received[k].writer_sn, r.received[k - 1].writer_sn);
 }
 
 TEST(Shim, IndependentJitterReordersAndDdsDropsTheOvertaken) {
@@ -301,7 +312,9 @@ network {
 )";
   const config::Scenario sc = config::parse_scenario(text, "packet-test");
   sim::SimOptions so;
-  so.out_dir = (std::filesystem::temp_directory_path() / ("teleop-packets-" + std::to_string(getpid()))).string();
+  so.out_dir =
+      (std::filesystem::temp_directory_path() / ("teleop-packets-" + std::to_string(getpid())))
+          .string();
   sim::run(sc, so);
   const std::vector<TraceRow> sim_rows = load_trace(so.out_dir + "/packets_forward.csv");
   std::filesystem::remove_all(so.out_dir);
@@ -344,11 +357,12 @@ TEST(Shim, ScopeAllDelaysDiscoveryToo) {
   DdsPair pair(domain_for(10), topic_name("scope"), &shim);
   const auto t0 = std::chrono::steady_clock::now();
   ASSERT_TRUE(pair.wait_matched(std::chrono::seconds(20)));
-  const double match_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double match_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const ShimStats s = shim.stats();
-  EXPECT_EQ(s.passed_through, 0u);      // nothing bypasses the delay
-  EXPECT_GT(s.user_datagrams, 0u);      // discovery datagrams went through the model
-  EXPECT_GE(match_s, 0.25);             // the receiver heard the sender 0.25 s late at least
+  EXPECT_EQ(s.passed_through, 0u);  // nothing bypasses the delay
+  EXPECT_GT(s.user_datagrams, 0u);  // discovery datagrams went through the model
+  EXPECT_GE(match_s, 0.25);         // the receiver heard the sender 0.25 s late at least
 }
 
 }  // namespace

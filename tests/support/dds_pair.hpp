@@ -3,17 +3,14 @@
 // benchmarks of the shim.
 #pragma once
 
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <time.h>
 
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
-#include <memory>
-#include <mutex>
-#include <stdexcept>
-#include <string>
-#include <vector>
-
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -24,9 +21,11 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
-#include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "teleop/netem/shim.hpp"
 #include "teleopPubSubTypes.h"
@@ -66,7 +65,8 @@ class DdsPair {
     if (!sender_ || !receiver_) throw std::runtime_error("create_participant failed");
     for (dds::DomainParticipant* p : {sender_, receiver_}) {
       dds::TypeSupport type(new JointStatePubSubType());
-      if (type.register_type(p) != ReturnCode_t::RETCODE_OK) throw std::runtime_error("register_type");
+      if (type.register_type(p) != ReturnCode_t::RETCODE_OK)
+        throw std::runtime_error("register_type");
     }
     dds::Topic* tw = sender_->create_topic(topic, "teleop::JointState", dds::TOPIC_QOS_DEFAULT);
     dds::Topic* tr = receiver_->create_topic(topic, "teleop::JointState", dds::TOPIC_QOS_DEFAULT);
@@ -100,7 +100,8 @@ class DdsPair {
   /// delay applies when the scope is kAll). False on timeout.
   bool wait_matched(std::chrono::seconds timeout) {
     std::unique_lock<std::mutex> lock(mu_);
-    return cv_.wait_for(lock, timeout, [&] { return wlistener_.matched > 0 && rlistener_.matched > 0; });
+    return cv_.wait_for(lock, timeout,
+                        [&] { return wlistener_.matched > 0 && rlistener_.matched > 0; });
   }
 
   /// Publishes one sample stamped now.
@@ -172,7 +173,8 @@ class DdsPair {
     DdsPair* self = nullptr;
     int matched = 0;
     std::vector<Received> samples;
-    void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {
+    void on_subscription_matched(dds::DataReader*,
+                                 const dds::SubscriptionMatchedStatus& s) override {
       std::lock_guard<std::mutex> lock(self->mu_);
       matched = s.current_count;
       self->cv_.notify_all();
@@ -184,7 +186,8 @@ class DdsPair {
         const std::int64_t now = realtime_ns();
         if (!info.valid_data) continue;
         std::lock_guard<std::mutex> lock(self->mu_);
-        samples.push_back({s.seq(), info.sample_identity.sequence_number().to64long(), s.t_send_ns(), now});
+        samples.push_back(
+            {s.seq(), info.sample_identity.sequence_number().to64long(), s.t_send_ns(), now});
         self->cv_.notify_all();
       }
     }

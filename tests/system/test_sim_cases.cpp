@@ -268,10 +268,14 @@ TEST(BadInput, NetworkModelsAreRejectedWithExitTwo) {
   std::ofstream(bad_trace) << "t_send_s,delay_s\n0.0,0.1\n0.5,0.2\n1.0,oops\n";
   std::string text = slurp(kScenarios + "case1_free_motion.pbtxt");
   text.replace(text.find("channel: PAPER"), 14, "channel: PACKET");
-  text.replace(text.find("forward  { paper_jitter { base_s: 0.4 amplitude_s: 0.3 omega_rad_s: 2 } seed: 1 }"),
-               83, "forward { constant { delay_s: -0.2 } loss { bernoulli: 1.5 } }");
-  text.replace(text.find("backward { paper_jitter { base_s: 0.3 amplitude_s: 0.2 omega_rad_s: 3 } seed: 2 }"),
-               83, "backward { trace_file: \"" + bad_trace.string() + "\" duplicate_probability: -0.1 }");
+  text.replace(
+      text.find(
+          "forward  { paper_jitter { base_s: 0.4 amplitude_s: 0.3 omega_rad_s: 2 } seed: 1 }"),
+      83, "forward { constant { delay_s: -0.2 } loss { bernoulli: 1.5 } }");
+  text.replace(
+      text.find(
+          "backward { paper_jitter { base_s: 0.3 amplitude_s: 0.2 omega_rad_s: 3 } seed: 2 }"),
+      83, "backward { trace_file: \"" + bad_trace.string() + "\" duplicate_probability: -0.1 }");
   const fs::path scenario = kOut / "bad_network.pbtxt";
   std::ofstream(scenario) << text;
   CommandResult r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + scenario.string() +

@@ -8,9 +8,9 @@
 namespace teleop::netem {
 
 struct RtpsInfo {
-  bool rtps = false;           ///< starts with the "RTPS" header
-  bool user_data = false;      ///< holds a DATA or DATA_FRAG from a user-defined writer
-  bool secure = false;         ///< SRTPS_PREFIX: the whole message is protected (DDS-Security)
+  bool rtps = false;                ///< starts with the "RTPS" header
+  bool user_data = false;           ///< holds a DATA or DATA_FRAG from a user-defined writer
+  bool secure = false;              ///< SRTPS_PREFIX: the whole message is protected (DDS-Security)
   std::uint32_t writer_entity = 0;  ///< entity id of that writer (key << 8 | kind)
   std::uint64_t writer_sn = 0;      ///< its sequence number (the DDS sample's)
   int user_samples = 0;             ///< DATA/DATA_FRAG submessages from user writers

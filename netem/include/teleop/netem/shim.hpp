@@ -29,8 +29,8 @@ enum class Scope { kUserData, kAll };
 struct ShimOptions {
   LinkConfig link;
   Scope scope = Scope::kUserData;
-  std::size_t slot_bytes = 2048;    ///< largest datagram held; larger ones pass (counted)
-  std::size_t slots = 8192;         ///< datagrams in flight at most (> 4 s at 1 kHz)
+  std::size_t slot_bytes = 2048;       ///< largest datagram held; larger ones pass (counted)
+  std::size_t slots = 8192;            ///< datagrams in flight at most (> 4 s at 1 kHz)
   std::size_t log_capacity = 1 << 16;  ///< ground-truth records kept until drained
   /// UDPv4 interfaces to use (empty: all); e.g. {"127.0.0.1"} or a namespace's address.
   std::vector<std::string> interfaces;
@@ -40,17 +40,17 @@ struct ShimOptions {
 /// One user-data datagram's ground truth (times on the receiver's CLOCK_MONOTONIC, ns since the
 /// shim's epoch; CLOCK_REALTIME of the arrival for matching with sample timestamps).
 struct GroundTruth {
-  std::uint64_t index = 0;         ///< datagram number (the Link model's index)
-  std::uint64_t writer_sn = 0;     ///< RTPS sequence number of the first user sample in it
+  std::uint64_t index = 0;      ///< datagram number (the Link model's index)
+  std::uint64_t writer_sn = 0;  ///< RTPS sequence number of the first user sample in it
   std::uint32_t writer_entity = 0;
   std::uint32_t size = 0;
-  std::int64_t arrival_ns = 0;     ///< when the shim got it
-  std::int64_t due_ns = 0;         ///< arrival + model delay (0 when dropped)
-  std::int64_t release_ns = 0;     ///< when it was handed to Fast DDS (0 when dropped)
+  std::int64_t arrival_ns = 0;  ///< when the shim got it
+  std::int64_t due_ns = 0;      ///< arrival + model delay (0 when dropped)
+  std::int64_t release_ns = 0;  ///< when it was handed to Fast DDS (0 when dropped)
   std::int64_t arrival_realtime_ns = 0;
   DropReason drop = DropReason::kNone;
-  bool duplicate = false;          ///< this record is the second copy
-  bool queue_full = false;         ///< dropped because every slot was in use
+  bool duplicate = false;   ///< this record is the second copy
+  bool queue_full = false;  ///< dropped because every slot was in use
 };
 
 /// Counters (monotonic) and the release-lateness histogram.
@@ -58,13 +58,15 @@ struct ShimStats {
   std::uint64_t user_datagrams = 0;  ///< datagrams in the scope (each gets a model decision)
   std::uint64_t passed_through = 0;  ///< outside the scope, or oversize
   std::uint64_t oversize = 0;
-  std::uint64_t dropped = 0;         ///< by the model (loss, outage, trace)
+  std::uint64_t dropped = 0;  ///< by the model (loss, outage, trace)
   std::uint64_t dropped_queue_full = 0;
   std::uint64_t duplicated = 0;
-  std::uint64_t released = 0;
-  std::uint64_t released_late = 0;   ///< lateness above 1 ms
-  std::uint64_t log_overflow = 0;    ///< ground-truth records lost (log not drained)
+  std::uint64_t released = 0;       ///< handed to Fast DDS (queued or, when due at once, inline)
+  std::uint64_t released_late = 0;  ///< lateness above 1 ms
+  std::uint64_t log_overflow = 0;   ///< ground-truth records lost (log not drained)
   std::uint64_t queue_high_water = 0;
+  std::uint64_t thread_cpu_ns = 0;    ///< CPU time of the release thread so far
+  std::uint64_t delivery_cpu_ns = 0;  ///< of which inside Fast DDS's processing of the datagrams
   /// Lateness (release - due) histogram: bucket k counts [2^k, 2^(k+1)) microseconds, k = 0
   /// also holds < 1 us.
   std::array<std::uint64_t, 24> lateness_us_log2{};
