@@ -28,6 +28,8 @@ find_package(fastrtps 2.9 REQUIRED)
 add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(netem)
+add_subdirectory(master)
+add_subdirectory(slave)
 
 if(TELEOP_BUILD_TESTS)
   enable_testing()

@@ -7,5 +7,8 @@ target_link_libraries(teleop-bounds PRIVATE teleop::config teleop::control teleo
                                             CLI11::CLI11 teleop::warnings)
 
 add_executable(teleop-report teleop_report.cpp)
-target_link_libraries(teleop-report PRIVATE teleop::report teleop::sim teleop::recording
+target_link_libraries(teleop-report PRIVATE teleop::report teleop::sim teleop::recording teleop::netem_models
                                             CLI11::CLI11 teleop::warnings)
+
+add_executable(teleop-compare teleop_compare.cpp)
+target_link_libraries(teleop-compare PRIVATE CLI11::CLI11 teleop::warnings)

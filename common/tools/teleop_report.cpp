@@ -1,9 +1,13 @@
 // teleop-report: recordings -> trajectory.csv, metrics.json, the paper's figures, report.md.
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <set>
 
+#include "teleop/core/json.hpp"
+#include "teleop/netem/link.hpp"
 #include "teleop/recording/recording.hpp"
 #include "teleop/report/report.hpp"
 #include "teleop/sim/metrics.hpp"
@@ -11,9 +15,91 @@
 
 namespace fs = std::filesystem;
 
+namespace {
+
+bool is_networked(const std::string& dir) {
+  return fs::exists(fs::path(dir) / "master" / "recording.pb") &&
+         fs::exists(fs::path(dir) / "slave" / "recording.pb");
+}
+
+// Each side recorded its own half; step k of both is the same instant (they start together).
+teleop::recording::Contents merge_sides(const std::string& dir, teleop::sim::NetworkMetrics& net) {
+  using teleop::recording::StepRecord;
+  teleop::recording::Contents m =
+      teleop::recording::read((fs::path(dir) / "master" / "recording.pb").string());
+  const teleop::recording::Contents s =
+      teleop::recording::read((fs::path(dir) / "slave" / "recording.pb").string());
+  for (const teleop::recording::Contents* c :
+       {static_cast<const teleop::recording::Contents*>(&m), &s}) {
+    if (c->truncated) {
+      std::cerr << "teleop-report: " << dir << ": a side's recording is truncated after "
+                << c->steps.size() << " steps; reporting what was recorded\n";
+    }
+  }
+  const std::size_t n = std::min(m.steps.size(), s.steps.size());
+  std::vector<double> fwd, bwd, err;
+  std::size_t late = 0;
+  std::int64_t last_m = -1, last_s = -1;
+  for (std::size_t k = 0; k < n; ++k) {
+    StepRecord& r = m.steps[k];
+    const StepRecord& o = s.steps[k];
+    r.qs = o.qs;
+    r.dqs = o.dqs;
+    r.es = o.es;
+    r.des = o.des;
+    r.ss = o.ss;
+    r.fs = o.fs;
+    r.fe = o.fe;
+    r.ws_norm = o.ws_norm;
+    r.dtm = o.dtm;
+    late += (r.lateness_s > m.header.step_s) + (o.lateness_s > m.header.step_s);
+    // Each newly received sample once: its true delay and the estimate's error.
+    if (r.remote_seq != last_m && r.remote_seq >= 0 && std::isfinite(r.dt_true_s)) {
+      bwd.push_back(r.dt_true_s);
+      err.push_back(std::abs(r.dt_est_s - r.dt_true_s) * 1e3);
+    }
+    if (o.remote_seq != last_s && o.remote_seq >= 0 && std::isfinite(o.dt_true_s)) {
+      fwd.push_back(o.dt_true_s);
+      err.push_back(std::abs(o.dt_est_s - o.dt_true_s) * 1e3);
+    }
+    last_m = r.remote_seq;
+    last_s = o.remote_seq;
+  }
+  m.steps.resize(n);
+  const teleop::sim::Percentiles f = teleop::sim::percentiles(fwd),
+                                 b = teleop::sim::percentiles(bwd);
+  net.delay_fwd_ms = {f.p50 * 1e3, f.p99 * 1e3, f.max * 1e3};
+  net.delay_bwd_ms = {b.p50 * 1e3, b.p99 * 1e3, b.max * 1e3};
+  const teleop::sim::Percentiles e = teleop::sim::percentiles(err);
+  net.delay_est_error_p50_ms = e.p50;
+  net.delay_est_error_p99_ms = e.p99;
+  net.deadline_miss_ratio = n ? static_cast<double>(late) / static_cast<double>(2 * n) : 0.0;
+  auto loss = [&](const char* side) {
+    const fs::path p = fs::path(dir) / side / "packets_in.csv";
+    if (!fs::exists(p)) return 0.0;
+    const std::vector<teleop::netem::TraceRow> rows = teleop::netem::load_trace(p.string());
+    std::size_t drops = 0;
+    for (const auto& row : rows) drops += row.drop;
+    return rows.empty() ? 0.0 : static_cast<double>(drops) / static_cast<double>(rows.size());
+  };
+  net.loss_fwd = loss("slave");
+  net.loss_bwd = loss("master");
+  for (const char* side : {"master", "slave"}) {
+    const fs::path p = fs::path(dir) / side / "side.json";
+    if (fs::exists(p)) {
+      net.samples_rejected += static_cast<std::uint64_t>(
+          teleop::json::read_json_file(p.string())["samples_rejected"].num());
+    }
+  }
+  return m;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{
-      "teleop-report: reads each RUN_DIR/recording.pb (from teleop-sim or a networked run),\n"
+      "teleop-report: reads each RUN_DIR/recording.pb (from teleop-sim), or RUN_DIR/master/ and\n"
+      "RUN_DIR/slave/ (a networked run: the two sides' recordings are merged step by step),\n"
       "recomputes trajectory.csv and metrics.json with the same code as the simulator, and draws\n"
       "the paper's figures (errors, velocities, torques, q_m vs q_s, delays) side by side as PNG,\n"
       "with a short report.md, into --out."};
@@ -29,8 +115,10 @@ int main(int argc, char** argv) {
   }
   try {
     for (const std::string& dir : runs) {
-      if (!fs::exists(fs::path(dir) / "recording.pb")) {
-        std::cerr << "teleop-report: " << dir << ": no recording.pb (is it a run directory?)\n";
+      if (!fs::exists(fs::path(dir) / "recording.pb") && !is_networked(dir)) {
+        std::cerr
+            << "teleop-report: " << dir
+            << ": no recording.pb, nor master/ and slave/ recordings (is it a run directory?)\n";
         return 2;
       }
     }
@@ -38,9 +126,15 @@ int main(int argc, char** argv) {
     std::vector<teleop::report::RunInput> inputs;
     std::set<std::string> labels;
     for (const std::string& dir : runs) {
-      const teleop::recording::Contents c =
-          teleop::recording::read((fs::path(dir) / "recording.pb").string());
-      if (c.truncated) {
+      std::optional<teleop::sim::NetworkMetrics> net;
+      teleop::recording::Contents c;
+      if (is_networked(dir)) {
+        net.emplace();
+        c = merge_sides(dir, *net);
+      } else {
+        c = teleop::recording::read((fs::path(dir) / "recording.pb").string());
+      }
+      if (c.truncated && !net) {
         std::cerr << "teleop-report: " << dir << ": recording truncated after " << c.steps.size()
                   << " steps (the run did not end cleanly); reporting what was recorded\n";
       }
@@ -49,6 +143,7 @@ int main(int argc, char** argv) {
         return 1;
       }
       std::string label = c.header.controller.empty() ? "run" : c.header.controller;
+      if (net) label += "-networked";
       if (labels.count(label)) label += "-" + fs::path(dir).filename().string();
       labels.insert(label);
       const fs::path run_out = fs::path(out_dir) / label;
@@ -64,7 +159,8 @@ int main(int argc, char** argv) {
         acc.add(s);
       }
       csv.close();
-      const teleop::sim::Metrics m = acc.finish();
+      teleop::sim::Metrics m = acc.finish();
+      m.network = net;
       std::ofstream((run_out / "metrics.json").string()) << teleop::sim::to_json(m);
       inputs.push_back({label, run_out.string(), teleop::sim::to_pairs(m)});
     }

@@ -13,6 +13,7 @@
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <mutex>
@@ -69,13 +70,15 @@ class ShimCore {
 
   ~ShimCore() { shutdown(); }
 
-  /// Stops the thread and forgets everything queued (the receivers are going away).
+  /// Stops the releases and forgets everything queued: the receivers are going away. Waits for a
+  /// delivery in progress, so that no receiver is called after this returns.
   void shutdown() {
     {
-      std::lock_guard<std::mutex> lock(mu_);
+      std::unique_lock<std::mutex> lock(mu_);
       if (stopped_) return;
       stopped_ = true;
       heap_.clear();
+      idle_.wait(lock, [this] { return !delivering_; });
     }
     io_.stop();
     if (thread_.joinable()) thread_.join();
@@ -190,6 +193,11 @@ class ShimCore {
   }
 
   Clock::time_point epoch() const noexcept { return epoch_; }
+  void set_epoch(Clock::time_point t) {
+    std::lock_guard<std::mutex> lock(mu_);
+    epoch_ = t;
+    epoch_set_.store(true, std::memory_order_release);
+  }
   bool epoch_set() const noexcept { return epoch_set_.load(std::memory_order_acquire); }
 
  private:
@@ -249,6 +257,7 @@ class ShimCore {
       const std::int64_t now = ns_since_epoch(Clock::now());
       {
         std::lock_guard<std::mutex> lock(mu_);
+        if (stopped_) return;
         while (!heap_.empty() && heap_.front().due_ns <= now && n < kBatch) {
           std::pop_heap(heap_.begin(), heap_.end(), Later{});
           batch[n++] = heap_.back();
@@ -256,6 +265,7 @@ class ShimCore {
         }
         if (!heap_.empty()) next_due = heap_.front().due_ns;
         armed_due_ns_ = next_due;
+        delivering_ = n > 0;
       }
       GroundTruth truths[kBatch];
       for (std::size_t k = 0; k < n; ++k) truths[k] = deliver(batch[k], slot(batch[k].slot), true);
@@ -265,6 +275,8 @@ class ShimCore {
           free_.push_back(batch[k].slot);
           log_locked(truths[k]);
         }
+        delivering_ = false;
+        idle_.notify_all();
       }
       if (n == kBatch) continue;  // more may be due already
       timespec cpu{};
@@ -339,6 +351,8 @@ class ShimCore {
   std::uint64_t next_index_ = 0, next_order_ = 0;
   std::int64_t armed_due_ns_ = INT64_MAX;
   bool stopped_ = false;
+  bool delivering_ = false;  // the thread is inside OnDataReceived calls (outside mu_)
+  std::condition_variable idle_;
 
   std::atomic<std::uint64_t> user_{0}, passed_{0}, oversize_{0}, dropped_{0}, dropped_full_{0},
       duplicated_{0}, released_{0}, late_{0}, log_overflow_{0}, high_water_{0}, cpu_ns_{0},
@@ -373,6 +387,13 @@ class ShimTransport : public rtps::ChainingTransport {
             frtps::LocatorsIterator* begin, frtps::LocatorsIterator* end,
             const std::chrono::steady_clock::time_point& timeout) override {
     return low->send(buffer, size, begin, end, timeout);
+  }
+
+  // Fast DDS destroys the receivers when it closes the input channels, before the transport:
+  // the releases must stop first. Channels close only when the participant goes away.
+  bool CloseInputChannel(const frtps::Locator_t& loc) override {
+    core_->shutdown();
+    return rtps::ChainingTransport::CloseInputChannel(loc);
   }
 
   void receive(rtps::TransportReceiverInterface* next, const frtps::octet* buffer,
@@ -414,5 +435,6 @@ std::size_t Shim::drain(GroundTruth* out, std::size_t max) noexcept {
 }
 ShimStats Shim::stats() const noexcept { return core_->stats(); }
 std::chrono::steady_clock::time_point Shim::epoch() const noexcept { return core_->epoch(); }
+void Shim::set_epoch(std::chrono::steady_clock::time_point t) { core_->set_epoch(t); }
 
 }  // namespace teleop::netem

@@ -29,7 +29,8 @@ struct Run {
 Run run(netem::Shim* shim, int domain, std::uint64_t samples) {
   Run r;
   {
-    testing::DdsPair pair(domain, "bench_" + std::to_string(getpid()) + "_" + std::to_string(domain), shim);
+    testing::DdsPair pair(domain,
+                          "bench_" + std::to_string(getpid()) + "_" + std::to_string(domain), shim);
     if (!pair.wait_matched(std::chrono::seconds(10))) {
       std::fprintf(stderr, "bench_shim: discovery timed out\n");
       std::exit(1);
@@ -73,18 +74,20 @@ int main(int argc, char** argv) {
   jitter.max_s = 2.5;
   netem::Shim shim_j(options(jitter));
   const Run j = run(&shim_j, base_domain, n);
-  std::printf("lateness at 1 kHz, paper jitter (mean ~1 s), %zu datagrams, %llu in flight at most:\n",
-              j.lateness_us.size(), static_cast<unsigned long long>(j.stats.queue_high_water));
+  std::printf(
+      "lateness at 1 kHz, paper jitter (mean ~1 s), %zu datagrams, %llu in flight at most:\n",
+      j.lateness_us.size(), static_cast<unsigned long long>(j.stats.queue_high_water));
   std::printf("  p50 %.1f us   p99 %.1f us   max %.1f us   (> 1 ms late: %llu)\n",
               pct(j.lateness_us, 0.5), pct(j.lateness_us, 0.99), pct(j.lateness_us, 1.0),
               static_cast<unsigned long long>(j.stats.released_late));
   const double per = 1e-3 / static_cast<double>(j.stats.released);
-  std::printf("  shim thread CPU per datagram: %.2f us in all, of which %.2f us is Fast DDS's own\n"
-              "  processing of the datagram (moved from its receive thread): the shim's overhead is\n"
-              "  %.2f us per datagram\n",
-              static_cast<double>(j.stats.thread_cpu_ns) * per,
-              static_cast<double>(j.stats.delivery_cpu_ns) * per,
-              static_cast<double>(j.stats.thread_cpu_ns - j.stats.delivery_cpu_ns) * per);
+  std::printf(
+      "  shim thread CPU per datagram: %.2f us in all, of which %.2f us is Fast DDS's own\n"
+      "  processing of the datagram (moved from its receive thread): the shim's overhead is\n"
+      "  %.2f us per datagram\n",
+      static_cast<double>(j.stats.thread_cpu_ns) * per,
+      static_cast<double>(j.stats.delivery_cpu_ns) * per,
+      static_cast<double>(j.stats.thread_cpu_ns - j.stats.delivery_cpu_ns) * per);
 
   // 2. One-way latency at zero delay against no shim (same participants, same UDPv4).
   netem::DelayModelConfig zero;
@@ -96,7 +99,8 @@ int main(int argc, char** argv) {
   const Run without = run(nullptr, base_domain + 2, n);
   const double m_with = pct(with.one_way_us, 0.5), m_without = pct(without.one_way_us, 0.5);
   std::printf("one-way latency, %llu samples at 1 kHz:\n", static_cast<unsigned long long>(n));
-  std::printf("  without shim: p50 %.1f us  p99 %.1f us\n", m_without, pct(without.one_way_us, 0.99));
+  std::printf("  without shim: p50 %.1f us  p99 %.1f us\n", m_without,
+              pct(without.one_way_us, 0.99));
   std::printf("  shim, 0 delay: p50 %.1f us  p99 %.1f us\n", m_with, pct(with.one_way_us, 0.99));
   std::printf("  median ratio %.3f, added %.1f us\n", m_with / m_without, m_with - m_without);
   std::printf("  (at zero delay a datagram due at once is handed over on the receive thread)\n");

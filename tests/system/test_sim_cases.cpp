@@ -9,12 +9,12 @@
 #include <fstream>
 #include <sstream>
 
-#include "json.hpp"
+#include "teleop/core/json.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-using teleop::testing::Json;
+using teleop::json::Json;
 
 const std::string kScenarios = TELEOP_SOURCE_DIR "/deploy/scenarios/";
 const fs::path kOut = fs::path(TELEOP_BINARY_DIR) / "test-out" / "system";
@@ -52,7 +52,7 @@ Json simulate(const std::string& scenario, const std::string& controller, const 
       run(std::string(TELEOP_SIM_BIN) + " --scenario " + kScenarios + scenario + " --controller " +
           controller + " --out " + dir.string() + " " + extra);
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  return teleop::testing::read_json_file((dir / "metrics.json").string());
+  return teleop::json::read_json_file((dir / "metrics.json").string());
 }
 
 // Largest |e| over joints and sides in trajectory.csv rows with t0 <= t <= t1; NaN if any is NaN.
@@ -187,7 +187,7 @@ TEST(Bounds, JsonHasTheSpecValuesForTheDefaults) {
   const CommandResult r = run(std::string(TELEOP_BOUNDS_BIN) + " --scenario " + kScenarios +
                               "case1_free_motion.pbtxt --json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const Json j = teleop::testing::parse_json(r.output);
+  const Json j = teleop::json::parse_json(r.output);
   EXPECT_NEAR(j["T1_literal_s"].num(), 4.359563, 1e-6);
   EXPECT_NEAR(j["T1_consistent_s"].num(), 6.836430, 1e-6);
   EXPECT_NEAR(j["T2_literal_s"].num(), 8.939601, 1e-6);
@@ -248,7 +248,7 @@ TEST(Signals, SigtermStopsCleanlyWithCompleteOutputs) {
           scenario.string() + " --out " + dir.string());
   EXPECT_EQ(r.exit_code, 130) << r.output;
   EXPECT_NE(r.output.find("INTERRUPTED by a signal"), std::string::npos) << r.output;
-  const Json m = teleop::testing::read_json_file((dir / "metrics.json").string());
+  const Json m = teleop::json::read_json_file((dir / "metrics.json").string());
   EXPECT_GT(m["duration_s"].num(), 1.0);
   EXPECT_LT(m["duration_s"].num(), 3000.0);
   // teleop-report reads it back as complete (it would warn about a truncated tail).
@@ -308,7 +308,7 @@ TEST(PacketChannel, Case1OverThePacketChannelWithLoss) {
   const CommandResult r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + scenario.string() +
                               " --out " + dir.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const Json m = teleop::testing::read_json_file((dir / "metrics.json").string());
+  const Json m = teleop::json::read_json_file((dir / "metrics.json").string());
   EXPECT_TRUE(m["bounded"].b);
   EXPECT_LE(m["rms_error_late_rad"].num(), 0.05);
   // The per-packet fates are written and replayable; about 5 % of the forward packets dropped.

@@ -42,3 +42,7 @@ teleop_add_gtest(test_link LABEL unit
 teleop_add_gtest(test_rtps_inspect LABEL unit
   SOURCES netem/test_rtps_inspect.cpp
   LIBS teleop::netem)
+# test_clock_sync replaces operator new itself: its own binary.
+teleop_add_gtest(test_clock_sync LABEL unit
+  SOURCES transport/test_clock_sync.cpp
+  LIBS teleop::transport)

@@ -89,6 +89,11 @@ void Writer::write(const StepRecord& s) {
   p->set_dts(s.dts);
   p->set_wm_norm(s.wm_norm);
   p->set_ws_norm(s.ws_norm);
+  p->set_dt_est_s(s.dt_est_s);
+  p->set_dt_true_s(s.dt_true_s);
+  p->set_offset_est_s(s.offset_est_s);
+  p->set_lateness_s(s.lateness_s);
+  p->set_remote_seq(s.remote_seq);
   gp::util::SerializeDelimitedToZeroCopyStream(impl_->record, impl_->out.get());
   ++impl_->steps;
 }
@@ -158,6 +163,11 @@ Contents read(const std::string& path) {
     s.dts = p.dts();
     s.wm_norm = p.wm_norm();
     s.ws_norm = p.ws_norm();
+    s.dt_est_s = p.dt_est_s();
+    s.dt_true_s = p.dt_true_s();
+    s.offset_est_s = p.offset_est_s();
+    s.lateness_s = p.lateness_s();
+    s.remote_seq = p.remote_seq();
     c.steps.push_back(std::move(s));
   }
   return c;

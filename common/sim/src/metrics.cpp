@@ -58,6 +58,11 @@ std::string pct(const Percentiles& p) {
 
 }  // namespace
 
+Percentiles percentiles(std::vector<double> v) {
+  Percentiles p = percentiles_ms(std::move(v));
+  return {p.p50 * 1e-3, p.p99 * 1e-3, p.max * 1e-3};
+}
+
 MetricsAccumulator::MetricsAccumulator(std::string controller, const MetricsSettings& settings)
     : controller_(std::move(controller)), s_(settings) {}
 
@@ -112,7 +117,7 @@ Metrics MetricsAccumulator::finish() const {
 }
 
 std::vector<std::pair<std::string, std::string>> to_pairs(const Metrics& m) {
-  return {
+  std::vector<std::pair<std::string, std::string>> pairs = {
       {"controller", "\"" + m.controller + "\""},
       {"duration_s", num(m.duration_s)},
       {"settle_time_s", m.settle_time_s ? num(*m.settle_time_s) : "null"},
@@ -124,9 +129,20 @@ std::vector<std::pair<std::string, std::string>> to_pairs(const Metrics& m) {
       {"torque_tv_rate_nm_per_s", num(m.torque_tv_rate_nm_per_s)},
       {"bounded", m.bounded ? "true" : "false"},
       {"steps", std::to_string(m.steps)},
-      {"delay_fwd_ms", pct(m.delay_fwd_ms)},
-      {"delay_bwd_ms", pct(m.delay_bwd_ms)},
+      {"delay_fwd_ms", pct(m.network ? m.network->delay_fwd_ms : m.delay_fwd_ms)},
+      {"delay_bwd_ms", pct(m.network ? m.network->delay_bwd_ms : m.delay_bwd_ms)},
   };
+  if (m.network) {
+    const NetworkMetrics& n = *m.network;
+    pairs.push_back({"delay_est_error_ms", "{\"p50\": " + num(n.delay_est_error_p50_ms) +
+                                               ", \"p99\": " + num(n.delay_est_error_p99_ms) +
+                                               "}"});
+    pairs.push_back({"loss_fwd", num(n.loss_fwd)});
+    pairs.push_back({"loss_bwd", num(n.loss_bwd)});
+    pairs.push_back({"deadline_miss_ratio", num(n.deadline_miss_ratio)});
+    pairs.push_back({"samples_rejected", std::to_string(n.samples_rejected)});
+  }
+  return pairs;
 }
 
 std::string to_json(const Metrics& m) {

@@ -4,18 +4,18 @@
 
 #include <cmath>
 
-#include "json.hpp"
 #include "teleop/control/aftc.hpp"
 #include "teleop/control/chebyshev.hpp"
+#include "teleop/core/json.hpp"
 
 namespace teleop::control {
 namespace {
 
-using testing::Json;
+using json::Json;
 
 const Json& golden() {
   static const Json j =
-      testing::read_json_file(TELEOP_SOURCE_DIR "/tests/data/golden-control-step.json");
+      json::read_json_file(TELEOP_SOURCE_DIR "/tests/data/golden-control-step.json");
   return j;
 }
 

@@ -1,18 +1,18 @@
 // FTC baseline against the golden vectors and a hand computation.
 #include <gtest/gtest.h>
 
-#include "json.hpp"
 #include "teleop/control/ftc.hpp"
+#include "teleop/core/json.hpp"
 
 namespace teleop::control {
 namespace {
 
-using testing::Json;
+using json::Json;
 
 Vec<2> v2(const Json& j) { return Vec<2>(j[0].num(), j[1].num()); }
 
 TEST(FtcGolden, EveryCaseMatchesTheIndependentImplementation) {
-  const Json g = testing::read_json_file(TELEOP_SOURCE_DIR "/tests/data/golden-control-step.json");
+  const Json g = json::read_json_file(TELEOP_SOURCE_DIR "/tests/data/golden-control-step.json");
   const Json& p = g["params"];
   FtcParams f;
   f.beta = p["beta"].num();

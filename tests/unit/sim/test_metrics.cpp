@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "json.hpp"
+#include "teleop/core/json.hpp"
 #include "teleop/sim/metrics.hpp"
 
 namespace teleop::sim {
@@ -59,15 +59,15 @@ TEST(Metrics, NeverSettlingIsNullAndNanIsUnbounded) {
   const Metrics m = acc.finish();
   EXPECT_FALSE(m.settle_time_s.has_value());
   EXPECT_FALSE(m.bounded);
-  const testing::Json j = testing::parse_json(to_json(m));
-  EXPECT_EQ(j["settle_time_s"].type, testing::Json::Type::kNull);
+  const json::Json j = json::parse_json(to_json(m));
+  EXPECT_EQ(j["settle_time_s"].type, json::Json::Type::kNull);
   EXPECT_FALSE(j["bounded"].b);
 }
 
 TEST(Metrics, JsonHasTheDesignKeys) {
   MetricsAccumulator acc("aftc", {});
   acc.add(step(0, 0.01, 0.0, 1, 1));
-  const testing::Json j = testing::parse_json(to_json(acc.finish()));
+  const json::Json j = json::parse_json(to_json(acc.finish()));
   for (const char* key : {"controller", "duration_s", "settle_time_s", "settle_tol_rad",
                           "rms_error_late_rad", "max_error_late_rad", "late_from_s",
                           "peak_torque_nm", "torque_tv_rate_nm_per_s", "bounded"}) {

@@ -96,6 +96,8 @@ class Shim {
   /// t = 0 of the Link model and of the ground-truth times (steady clock): the arrival of the
   /// first user datagram (teleop-sim's sample 0 is t = 0 too). Meaningless before that.
   std::chrono::steady_clock::time_point epoch() const noexcept;
+  /// Sets t = 0 explicitly (e.g. the run's common start); earlier datagrams get negative times.
+  void set_epoch(std::chrono::steady_clock::time_point t);
 
  private:
   std::shared_ptr<ShimCore> core_;

@@ -29,6 +29,9 @@ struct StepRecord {
   double t = 0.0;
   std::vector<double> qm, qs, dqm, dqs, em, es, dem, des, sm, ss, fm, fs, fh, fe;
   double dtm = 0.0, dts = 0.0, wm_norm = 0.0, ws_norm = 0.0;
+  // Networked sides only (zero in teleop-sim): the incoming direction's sample in use.
+  double dt_est_s = 0.0, dt_true_s = 0.0, offset_est_s = 0.0, lateness_s = 0.0;
+  std::int64_t remote_seq = -1;
   /// Sizes every vector to dof (zeros).
   void resize(int dof);
 };

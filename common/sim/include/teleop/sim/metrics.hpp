@@ -2,6 +2,7 @@
 // per-step records.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -18,6 +19,15 @@ struct Percentiles {
   double p50 = 0.0, p99 = 0.0, max = 0.0;
 };
 
+/// Figures of a networked run (DESIGN.md section 4), from both sides' recordings and counters.
+struct NetworkMetrics {
+  Percentiles delay_fwd_ms, delay_bwd_ms;  ///< ground truth (the shims), per received sample
+  double delay_est_error_p50_ms = 0.0, delay_est_error_p99_ms = 0.0;  ///< |estimated - true|
+  double loss_fwd = 0.0, loss_bwd = 0.0;
+  double deadline_miss_ratio = 0.0;  ///< both sides' steps started more than a period late
+  std::uint64_t samples_rejected = 0;
+};
+
 struct Metrics {
   std::string controller;
   double duration_s = 0.0;
@@ -28,7 +38,10 @@ struct Metrics {
   bool bounded = true;
   std::size_t steps = 0;
   Percentiles delay_fwd_ms, delay_bwd_ms;  ///< dT_m and dT_s as applied
+  std::optional<NetworkMetrics> network;   ///< networked runs only; replaces the delays above
 };
+
+Percentiles percentiles(std::vector<double> values);
 
 /// Feeds one step at a time; finish() gives the figures. Definitions (DESIGN.md section 4):
 /// E(t) = max |e| over joints of both sides; rms/max over t >= late_from_s; settle time = earliest

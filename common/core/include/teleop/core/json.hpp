@@ -1,4 +1,4 @@
-// A small JSON reader for tests (golden vectors, metrics.json). Not for production input.
+// A small JSON reader for the project's own files (metrics.json, side.json, golden vectors).
 #pragma once
 
 #include <cctype>
@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-namespace teleop::testing {
+namespace teleop::json {
 
 struct Json {
   enum class Type { kNull, kBool, kNumber, kString, kArray, kObject } type = Type::kNull;
@@ -133,4 +133,4 @@ inline Json read_json_file(const std::string& path) {
   return parse_json(ss.str());
 }
 
-}  // namespace teleop::testing
+}  // namespace teleop::json

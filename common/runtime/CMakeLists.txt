@@ -1,0 +1,8 @@
+# One side as a process: the control loop, threads, recording, status, command line.
+add_library(teleop_runtime src/side_loop.cpp src/side.cpp src/side_main.cpp)
+add_library(teleop::runtime ALIAS teleop_runtime)
+target_include_directories(teleop_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(teleop_runtime PUBLIC teleop::transport teleop::control teleop::dynamics
+                                            teleop::scenario teleop::config teleop::recording
+                                            teleop::sim
+                                     PRIVATE CLI11::CLI11 Threads::Threads teleop::warnings)

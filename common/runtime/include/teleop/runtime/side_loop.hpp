@@ -1,0 +1,62 @@
+// One side's control step as the real-time thread runs it: newest remote sample in, torque out,
+// plant advanced, own state and a log record out. The same controller, plant and scenario code as
+// teleop-sim. step() is noexcept and allocation-free (tested).
+#pragma once
+
+#include <cstdint>
+
+#include "teleop/config/scenario.hpp"
+#include "teleop/control/side_controller.hpp"
+#include "teleop/dynamics/plant.hpp"
+#include "teleop/scenario/external.hpp"
+#include "teleop/transport/mailbox.hpp"
+#include "teleop/transport/sample.hpp"
+
+namespace teleop::runtime {
+
+/// A fixed-size record of one step for the recorder thread (trivially copyable).
+struct StepLog {
+  std::int64_t k = 0;
+  double t = 0.0;
+  double q[transport::kMaxJoints], dq[transport::kMaxJoints], e[transport::kMaxJoints],
+      de[transport::kMaxJoints], S[transport::kMaxJoints], F[transport::kMaxJoints],
+      ext[transport::kMaxJoints];
+  std::uint64_t remote_seq = 0, remote_writer_sn = 0;
+  std::int64_t remote_t_send_ns = 0, remote_t_recv_ns = 0;
+  std::int64_t delay_est_ns = 0, offset_est_ns = 0;
+  std::int64_t lateness_ns = 0;  ///< wake-up time minus the step's deadline
+  bool have_remote = false;      ///< false until the first remote sample arrived
+  bool new_remote = false;       ///< a sample arrived since the previous step
+  double w_norm = 0.0;
+};
+
+template <int N>
+class SideLoop {
+ public:
+  /// Builds controller, plant and external torques for `side` from the scenario (may throw
+  /// ConfigError). The remote side's initial state stands in until its first sample.
+  void configure(const config::Scenario& sc, bool master);
+
+  /// One control step k (t = k h). Reads the newest remote sample from `inbox`, computes the
+  /// torque, integrates the plant over h, fills the state to publish and the log record.
+  /// Real-time safe: noexcept, no allocation, no lock.
+  void step(std::int64_t k, transport::Mailbox<transport::StateSample>& inbox,
+            transport::StateSample& out, StepLog& log) noexcept;
+
+  double step_s() const noexcept { return h_; }
+  const Vec<N>& q() const noexcept { return plant_.q(); }
+
+ private:
+  bool master_ = true;
+  double h_ = 0.001;
+  control::SideController<N> ctrl_;
+  dynamics::Plant<N> plant_;
+  scenario::Operator<N> op_;
+  scenario::Environment<N> env_;
+  transport::StateSample remote_{};
+  bool have_remote_ = false;
+  control::ControllerInput<N> in_;
+  control::ControllerOutput<N> out_;
+};
+
+}  // namespace teleop::runtime

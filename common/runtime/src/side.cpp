@@ -1,0 +1,380 @@
+// The process around a SideLoop: threads, start handshake, recording, status, shutdown.
+#include "teleop/runtime/side.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+#include <semaphore.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
+#include <time.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <thread>
+#include <vector>
+
+#include "teleop/netem/spsc_ring.hpp"
+#include "teleop/recording/recording.hpp"
+#include "teleop/runtime/side_loop.hpp"
+#include "teleop/sim/metrics.hpp"
+
+namespace teleop::runtime {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::int64_t mono_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+}
+
+timespec to_timespec(std::int64_t ns) {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(ns / 1000000000);
+  ts.tv_nsec = static_cast<long>(ns % 1000000000);
+  return ts;
+}
+
+double pct(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(std::ceil(q * static_cast<double>(v.size()))) -
+                                      (v.size() > 0 ? 1 : 0))];
+}
+
+std::string num(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.10g", std::isfinite(v) ? v : 0.0);
+  return b;
+}
+
+// What the control thread shares with the status line (relaxed atomics only).
+struct Live {
+  std::atomic<std::int64_t> k{0};
+  std::atomic<double> max_e{0.0}, delay_est_ms{0.0};
+  std::atomic<std::uint64_t> misses{0};
+  std::atomic<bool> done{false};
+};
+
+template <int N>
+int run_dof(const SideOptions& o) {
+  const bool master = o.side == transport::Side::kMaster;
+  const char* name = transport::to_string(o.side);
+  const config::Scenario& sc = o.scenario;
+  const double h = sc.simulation.step_s;
+  const std::int64_t steps = std::llround(sc.simulation.duration_s / h);
+  const std::int64_t period_ns = std::llround(h * 1e9);
+
+  SideLoop<N> loop;
+  loop.configure(sc, master);
+  fs::create_directories(o.out_dir);
+
+  // The incoming direction's link: the master receives the backward one (dT_s), the slave the
+  // forward one (dT_m).
+  const config::DirectionConfig& in_dir = master ? sc.network.backward : sc.network.forward;
+  transport::EndpointOptions eo;
+  eo.domain = o.domain;
+  eo.side = o.side;
+  eo.peers = o.peers;
+  eo.interfaces = o.interfaces;
+  eo.shim.link = in_dir.link;
+  eo.shim.scope = in_dir.all_traffic ? netem::Scope::kAll : netem::Scope::kUserData;
+  eo.limits.dof = N;
+  eo.clock.mode = o.clock_mode;
+  eo.inject_clock_offset_ns = o.inject_clock_offset_ns;
+  transport::SessionDigest mine;
+  mine.side = name;
+  mine.dof = N;
+  mine.controller = config::to_string(sc.controller);
+  mine.scenario_hash = transport::hash_text(sc.text);
+  mine.scenario_name = sc.name;
+  mine.software_version = "0.1.0";
+  transport::Endpoint ep(eo, mine);
+
+  if (!o.quiet) std::fprintf(stderr, "%s: waiting for the %s (up to %.0f s)\n", name, master ? "slave" : "master", o.wait_timeout_s);
+  const auto timeout = std::chrono::milliseconds(static_cast<long>(o.wait_timeout_s * 1000));
+  std::optional<transport::SessionDigest> peer = ep.wait_for_peer(timeout, *o.stop);
+  if (o.stop->load()) return 130;
+  if (!peer) {
+    std::fprintf(stderr, "%s: the %s did not appear within %.0f s (domain %d, peers %s); is it running and reachable?\n",
+                 name, master ? "slave" : "master", o.wait_timeout_s, o.domain,
+                 o.peers.empty() ? "multicast" : o.peers.front().c_str());
+    return 1;
+  }
+  if (peer->dof != mine.dof || peer->controller != mine.controller ||
+      peer->scenario_hash != mine.scenario_hash) {
+    std::fprintf(stderr,
+                 "%s: refusing the %s: it runs dof %u, controller %s, scenario '%s' (hash %016llx); "
+                 "this side runs dof %u, controller %s, scenario '%s' (hash %016llx)\n",
+                 name, peer->side.c_str(), peer->dof, peer->controller.c_str(), peer->scenario_name.c_str(),
+                 static_cast<unsigned long long>(peer->scenario_hash), mine.dof, mine.controller.c_str(),
+                 mine.scenario_name.c_str(), static_cast<unsigned long long>(mine.scenario_hash));
+    return 2;
+  }
+  // The common start: the master proposes a CLOCK_REALTIME instant, the slave adopts it.
+  std::int64_t start_rt = 0;
+  if (master) {
+    start_rt = ep.clock().now_ns() + static_cast<std::int64_t>(o.start_delay_s * 1e9);
+    mine.start_unix_ns = start_rt;
+    ep.update_session(mine);
+  } else {
+    while (!o.stop->load() && peer && peer->start_unix_ns == 0) {
+      peer = ep.wait_for_peer(std::chrono::milliseconds(200), *o.stop);
+    }
+    if (!peer) return o.stop->load() ? 130 : 1;
+    start_rt = peer->start_unix_ns;
+  }
+  const std::int64_t start_mono = mono_ns() + (start_rt - ep.clock().now_ns());
+  // t = 0 of the incoming link's model is the common start, as in teleop-sim (steady_clock is
+  // CLOCK_MONOTONIC on Linux).
+  ep.shim().set_epoch(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(start_mono)));
+  if (!o.quiet) std::fprintf(stderr, "%s: matched the %s; running %.1f s from t0 in %.2f s\n", name, peer->side.c_str(), sc.simulation.duration_s, static_cast<double>(start_rt - ep.clock().now_ns()) * 1e-9);
+
+  recording::HeaderInfo header;
+  header.software_version = mine.software_version;
+  header.producer = std::string("teleop-") + name;
+  header.scenario_path = sc.source_path;
+  header.scenario_text = sc.text;
+  header.controller = mine.controller;
+  header.dof = N;
+  header.step_s = h;
+  header.seed = in_dir.link.seed;
+  header.start_unix_ns = start_rt;
+  header.late_from_s = sc.metrics.late_from_s;
+  header.settle_tol_rad = sc.metrics.settle_tol_rad;
+  header.bound_limit = sc.metrics.bound_limit;
+  header.log_period_s = sc.simulation.log_period_s;
+  recording::Writer writer((fs::path(o.out_dir) / "recording.pb").string(), header);
+
+  netem::SpscRing<transport::StateSample> pub_q(1024);
+  netem::SpscRing<StepLog> log_q(16384);
+  sem_t pub_sem;
+  sem_init(&pub_sem, 0, 0);
+  Live live;
+  std::atomic<bool> publisher_stop{false};
+  std::uint64_t log_dropped = 0;
+
+  // Control thread: the only real-time one. No allocation, lock, log or throw inside the loop.
+  std::thread control([&] {
+    prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);
+    pthread_setname_np(pthread_self(), "control");
+    transport::StateSample out;
+    StepLog log;
+    std::int64_t misses = 0;
+    for (std::int64_t k = 0; k < steps; ++k) {
+      const std::int64_t deadline = start_mono + k * period_ns;
+      const timespec ts = to_timespec(deadline);
+      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+      const std::int64_t lateness = mono_ns() - deadline;
+      if (lateness > period_ns) ++misses;
+      loop.step(k, ep.inbox(), out, log);
+      log.lateness_ns = lateness;
+      if (pub_q.push(out)) sem_post(&pub_sem);
+      if (!log_q.push(log)) ++log_dropped;
+      double me = 0.0;
+      for (int j = 0; j < N; ++j) me = std::max(me, std::abs(log.e[j]));
+      live.k.store(k, std::memory_order_relaxed);
+      live.max_e.store(me, std::memory_order_relaxed);
+      live.delay_est_ms.store(static_cast<double>(log.delay_est_ns) * 1e-6, std::memory_order_relaxed);
+      live.misses.store(static_cast<std::uint64_t>(misses), std::memory_order_relaxed);
+      if (o.stop->load(std::memory_order_relaxed)) break;
+    }
+    live.done.store(true);
+    sem_post(&pub_sem);
+  });
+  if (o.try_realtime) {
+    sched_param sp{};
+    sp.sched_priority = 80;
+    const int rc = pthread_setschedparam(control.native_handle(), SCHED_FIFO, &sp);
+    if (rc != 0 && !o.quiet) std::fprintf(stderr, "%s: warning: SCHED_FIFO not available (%s); running SCHED_OTHER\n", name, std::strerror(rc));
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0 && !o.quiet) std::fprintf(stderr, "%s: warning: mlockall failed (%s)\n", name, std::strerror(errno));
+  }
+
+  // Publisher: DDS writes take locks, so they happen here, woken per sample.
+  std::thread publisher([&] {
+    pthread_setname_np(pthread_self(), "publisher");
+    transport::StateSample s;
+    while (true) {
+      sem_wait(&pub_sem);
+      while (pub_q.pop(&s, 1) == 1) ep.publish(s);
+      if (live.done.load()) {
+        while (pub_q.pop(&s, 1) == 1) ep.publish(s);
+        return;
+      }
+    }
+  });
+
+  // Recorder: steps into the recording (flushed every 100 ms), the shim's ground truth joined in.
+  std::vector<netem::GroundTruth> truth;
+  truth.reserve(static_cast<size_t>(steps) + 1024);
+  std::vector<double> est_err_ms, true_ms, lateness_us;
+  est_err_ms.reserve(static_cast<size_t>(steps));
+  lateness_us.reserve(static_cast<size_t>(steps));
+  sim::MetricsAccumulator metrics(mine.controller, {sc.metrics.late_from_s, sc.metrics.settle_tol_rad, sc.metrics.bound_limit, h});
+  std::thread recorder([&] {
+    pthread_setname_np(pthread_self(), "recorder");
+    constexpr std::size_t kSn = 1 << 14;  // writer SN -> true delay, recent samples
+    std::vector<std::uint64_t> sn_key(kSn, 0);
+    std::vector<double> sn_delay(kSn, NAN);
+    std::vector<netem::GroundTruth> gt(4096);
+    std::vector<StepLog> batch(512);
+    recording::StepRecord rec;
+    rec.resize(N);
+    auto last_flush = std::chrono::steady_clock::now();
+    while (true) {
+      const bool finished = live.done.load();
+      while (std::size_t n = ep.shim().drain(gt.data(), gt.size())) {
+        for (std::size_t i = 0; i < n; ++i) {
+          truth.push_back(gt[i]);
+          if (gt[i].drop == netem::DropReason::kNone && !gt[i].duplicate) {
+            sn_key[gt[i].writer_sn % kSn] = gt[i].writer_sn;
+            sn_delay[gt[i].writer_sn % kSn] = static_cast<double>(gt[i].due_ns - gt[i].arrival_ns) * 1e-9;
+          }
+        }
+      }
+      const std::size_t n = log_q.pop(batch.data(), batch.size());
+      for (std::size_t i = 0; i < n; ++i) {
+        const StepLog& l = batch[i];
+        rec.t = l.t;
+        std::vector<double>& q = master ? rec.qm : rec.qs;
+        std::vector<double>& dq = master ? rec.dqm : rec.dqs;
+        std::vector<double>& e = master ? rec.em : rec.es;
+        std::vector<double>& de = master ? rec.dem : rec.des;
+        std::vector<double>& S = master ? rec.sm : rec.ss;
+        std::vector<double>& F = master ? rec.fm : rec.fs;
+        std::vector<double>& ext = master ? rec.fh : rec.fe;
+        for (int j = 0; j < N; ++j) {
+          q[j] = l.q[j]; dq[j] = l.dq[j]; e[j] = l.e[j]; de[j] = l.de[j];
+          S[j] = l.S[j]; F[j] = l.F[j]; ext[j] = l.ext[j];
+        }
+        // The incoming direction's delay of the sample in use: true (the shim) and estimated.
+        double dt_true = NAN;
+        const std::size_t slot = l.remote_writer_sn % kSn;
+        if (l.have_remote && sn_key[slot] == l.remote_writer_sn) dt_true = sn_delay[slot];
+        const double dt_est = l.have_remote ? static_cast<double>(l.delay_est_ns) * 1e-9 : NAN;
+        (master ? rec.dts : rec.dtm) = l.have_remote ? dt_true : 0.0;
+        rec.dt_est_s = dt_est;
+        rec.dt_true_s = dt_true;
+        rec.offset_est_s = static_cast<double>(l.offset_est_ns) * 1e-9;
+        rec.lateness_s = static_cast<double>(l.lateness_ns) * 1e-9;
+        rec.remote_seq = l.have_remote ? static_cast<std::int64_t>(l.remote_seq) : -1;
+        (master ? rec.wm_norm : rec.ws_norm) = l.w_norm;
+        writer.write(rec);
+        metrics.add(rec);
+        lateness_us.push_back(static_cast<double>(l.lateness_ns) * 1e-3);
+        if (l.new_remote && std::isfinite(dt_true)) {
+          est_err_ms.push_back(std::abs(dt_est - dt_true) * 1e3);
+          true_ms.push_back(dt_true * 1e3);
+        }
+      }
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last_flush >= std::chrono::milliseconds(100)) {
+        writer.flush();
+        last_flush = now;
+      }
+      if (finished && n == 0) return;
+      if (n == 0) std::this_thread::sleep_for(std::chrono::milliseconds(2));  // nothing queued
+    }
+  });
+
+  // Status line, 2 Hz, on stderr.
+  const auto t_start = std::chrono::steady_clock::now();
+  while (!live.done.load()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    if (o.quiet || mono_ns() < start_mono) continue;
+    const transport::EndpointCounters c = ep.counters();
+    const transport::ClockSyncEstimate ce = ep.clock_estimate();
+    const netem::ShimStats ss = ep.shim().stats();
+    std::fprintf(stderr,
+                 "%s t=%6.1f/%.0f s |e|max %.4f rad  dT_est %6.1f ms  offset %+7.2f ms  rx %llu  "
+                 "rejected %llu  shim drop %llu  misses %llu%s\n",
+                 name, static_cast<double>(live.k.load()) * h, sc.simulation.duration_s, live.max_e.load(),
+                 live.delay_est_ms.load(), static_cast<double>(ce.offset_ns) * 1e-6,
+                 static_cast<unsigned long long>(c.accepted), static_cast<unsigned long long>(c.rejected_total()),
+                 static_cast<unsigned long long>(ss.dropped), static_cast<unsigned long long>(live.misses.load()),
+                 ep.peer_alive() ? "" : "  (peer gone)");
+  }
+  (void)t_start;
+  control.join();
+  publisher.join();
+  recorder.join();
+  writer.close();
+  sem_destroy(&pub_sem);
+
+  // Outputs beside the recording: this side's metrics, counters, and the incoming packets'
+  // fates in the netem trace format (replayable in teleop-sim packet mode).
+  // The state writer's datagrams (the writer with the most of them; the session topic has a few):
+  // RTPS sequence number n carries step n - 1, sent at t = (n - 1) h, the time teleop-sim sends it.
+  std::map<std::uint32_t, std::size_t> per_writer;
+  for (const netem::GroundTruth& g : truth) ++per_writer[g.writer_entity];
+  std::uint32_t state_writer = 0;
+  std::size_t most = 0;
+  for (const auto& [entity, count] : per_writer) {
+    if (count > most) {
+      most = count;
+      state_writer = entity;
+    }
+  }
+  std::vector<netem::TraceRow> trace;
+  std::uint64_t delivered = 0, dropped = 0;
+  for (const netem::GroundTruth& g : truth) {
+    if (g.duplicate || g.writer_entity != state_writer || g.writer_sn == 0) continue;
+    const bool drop = g.drop != netem::DropReason::kNone;
+    (drop ? dropped : delivered)++;
+    trace.push_back({static_cast<double>(g.writer_sn - 1) * h,
+                     drop ? 0.0 : static_cast<double>(g.due_ns - g.arrival_ns) * 1e-9, drop});
+  }
+  std::sort(trace.begin(), trace.end(),
+            [](const netem::TraceRow& a, const netem::TraceRow& b) { return a.t_send_s < b.t_send_s; });
+  if (!trace.empty()) netem::save_trace((fs::path(o.out_dir) / "packets_in.csv").string(), trace);
+  const sim::Metrics m = metrics.finish();
+  std::ofstream((fs::path(o.out_dir) / "metrics.json").string()) << sim::to_json(m);
+  const transport::EndpointCounters c = ep.counters();
+  const transport::ClockSyncEstimate ce = ep.clock_estimate();
+  const netem::ShimStats ss = ep.shim().stats();
+  std::uint64_t misses = live.misses.load();
+  const double steps_run = static_cast<double>(live.k.load() + 1);
+  std::ofstream side((fs::path(o.out_dir) / "side.json").string());
+  side << "{\n  \"side\": \"" << name << "\",\n"
+       << "  \"steps\": " << static_cast<long long>(steps_run) << ",\n"
+       << "  \"deadline_misses\": " << misses << ",\n"
+       << "  \"deadline_miss_ratio\": " << num(static_cast<double>(misses) / steps_run) << ",\n"
+       << "  \"loop_lateness_us\": {\"p50\": " << num(pct(lateness_us, 0.5)) << ", \"p99\": " << num(pct(lateness_us, 0.99)) << ", \"max\": " << num(pct(lateness_us, 1.0)) << "},\n"
+       << "  \"delay_in_ms\": {\"p50\": " << num(pct(true_ms, 0.5)) << ", \"p99\": " << num(pct(true_ms, 0.99)) << ", \"max\": " << num(pct(true_ms, 1.0)) << "},\n"
+       << "  \"delay_est_error_ms\": {\"p50\": " << num(pct(est_err_ms, 0.5)) << ", \"p99\": " << num(pct(est_err_ms, 0.99)) << "},\n"
+       << "  \"loss_in\": " << num(delivered + dropped ? static_cast<double>(dropped) / static_cast<double>(delivered + dropped) : 0.0) << ",\n"
+       << "  \"samples_received\": " << c.received << ",\n"
+       << "  \"samples_rejected\": " << c.rejected_total() << ",\n"
+       << "  \"rejected\": {";
+  for (int r = 1; r < transport::kRejectKinds; ++r) {
+    side << (r > 1 ? ", " : "") << "\"" << transport::to_string(static_cast<transport::Reject>(r)) << "\": " << c.rejected[static_cast<size_t>(r)];
+  }
+  side << "},\n"
+       << "  \"clock_mode\": \"" << (o.clock_mode == transport::ClockMode::kEstimate ? "estimate" : "assume_synchronized") << "\",\n"
+       << "  \"clock_offset_est_ms\": " << num(static_cast<double>(ce.offset_ns) * 1e-6) << ",\n"
+       << "  \"clock_offset_bound_ms\": " << num(static_cast<double>(ce.asymmetry_bound_ns) * 1e-6) << ",\n"
+       << "  \"clock_round_trip_ms\": " << num(static_cast<double>(ce.round_trip_ns) * 1e-6) << ",\n"
+       << "  \"injected_clock_offset_ms\": " << num(static_cast<double>(o.inject_clock_offset_ns) * 1e-6) << ",\n"
+       << "  \"shim\": {\"datagrams\": " << ss.user_datagrams << ", \"dropped\": " << ss.dropped << ", \"duplicated\": " << ss.duplicated << ", \"released_late\": " << ss.released_late << ", \"queue_high_water\": " << ss.queue_high_water << "},\n"
+       << "  \"log_dropped\": " << log_dropped << "\n}\n";
+  if (!o.quiet) {
+    std::fprintf(stderr, "%s: done, %lld steps, %llu deadline misses, rms_error_late %.4f rad (this side), rejected %llu; wrote %s\n",
+                 name, static_cast<long long>(steps_run), static_cast<unsigned long long>(misses), m.rms_error_late_rad,
+                 static_cast<unsigned long long>(c.rejected_total()), o.out_dir.c_str());
+  }
+  return o.stop->load() ? 130 : 0;
+}
+
+}  // namespace
+
+int run_side(const SideOptions& o) {
+  if (o.scenario.dof == 2) return run_dof<2>(o);
+  return run_dof<3>(o);
+}
+
+}  // namespace teleop::runtime

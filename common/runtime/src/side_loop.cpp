@@ -1,0 +1,120 @@
+// The per-step work of one side (see side_loop.hpp).
+#include "teleop/runtime/side_loop.hpp"
+
+namespace teleop::runtime {
+namespace {
+
+template <int N>
+dynamics::ArmParams<N> arm_params(const config::ArmConfig& a) {
+  dynamics::ArmParams<N> p;
+  for (int k = 0; k < N; ++k) {
+    p.mass_kg[k] = a.mass_kg[static_cast<size_t>(k)];
+    p.length_m[k] = a.length_m[static_cast<size_t>(k)];
+  }
+  p.gravity_mps2 = a.gravity_mps2;
+  return p;
+}
+
+template <int N>
+dynamics::Disturbance<N> disturbance(const config::SideConfig& side) {
+  dynamics::Disturbance<N> d;
+  for (size_t k = 0; k < side.disturbance_nm.size() && k < static_cast<size_t>(N); ++k) {
+    d.amplitude_nm[k] = side.disturbance_nm[k].amplitude;
+    d.omega_rad_s[k] = side.disturbance_nm[k].omega_rad_s;
+    d.phase_rad[k] = side.disturbance_nm[k].phase_rad;
+    d.offset_nm[k] = side.disturbance_nm[k].offset;
+  }
+  return d;
+}
+
+}  // namespace
+
+template <int N>
+void SideLoop<N>::configure(const config::Scenario& sc, bool master) {
+  master_ = master;
+  h_ = sc.simulation.step_s;
+  const config::SideConfig& own = master ? sc.master : sc.slave;
+  const config::SideConfig& other = master ? sc.slave : sc.master;
+  ctrl_.configure(sc.controller, own.aftc, own.ftc, arm_params<N>(own.nominal), h_);
+  const dynamics::Integrator integ = sc.simulation.integrator == config::IntegratorKind::kSemiImplicitEuler
+                                         ? dynamics::Integrator::kSemiImplicitEuler
+                                         : dynamics::Integrator::kRk4;
+  plant_ = dynamics::Plant<N>(arm_params<N>(own.plant), disturbance<N>(own), integ);
+  Vec<N> q0, dq0;
+  for (int k = 0; k < N; ++k) {
+    q0(k) = own.q0_rad[static_cast<size_t>(k)];
+    dq0(k) = own.dq0_rad_s[static_cast<size_t>(k)];
+  }
+  plant_.set_state(q0, dq0);
+  op_ = scenario::Operator<N>(sc.op);
+  env_ = scenario::Environment<N>(sc.environment);
+  remote_ = transport::StateSample{};
+  remote_.dof = N;
+  for (int k = 0; k < N; ++k) remote_.q[k] = other.q0_rad[static_cast<size_t>(k)];  // (q(0), 0, 0)
+  have_remote_ = false;
+}
+
+template <int N>
+void SideLoop<N>::step(std::int64_t k, transport::Mailbox<transport::StateSample>& inbox,
+                       transport::StateSample& out, StepLog& log) noexcept {
+  const double t = static_cast<double>(k) * h_;
+  const bool fresh = inbox.read(remote_);
+  have_remote_ = have_remote_ || fresh;
+
+  in_.q = plant_.q();
+  in_.dq = plant_.dq();
+  in_.ddq = plant_.ddq();
+  for (int j = 0; j < N; ++j) {
+    in_.q_remote(j) = remote_.q[j];
+    in_.dq_remote(j) = remote_.dq[j];
+    in_.ddq_remote(j) = remote_.ddq[j];
+  }
+  ctrl_.update(in_, out_);
+
+  Vec<N> ext;
+  dynamics::Contact contact;
+  if (master_) {
+    ext = op_.torque(t, plant_.q(), plant_.dq());
+  } else {
+    ext = env_.joint_torque(t);
+    contact = env_.contact(t, plant_.arm(), plant_.q());
+  }
+  log.k = k;
+  log.t = t;
+  for (int j = 0; j < N; ++j) {
+    log.q[j] = in_.q(j);
+    log.dq[j] = in_.dq(j);
+  }
+  plant_.step(t, h_, out_.F + ext, contact);
+
+  out.seq = static_cast<std::uint64_t>(k);
+  out.echo_t_send_ns = have_remote_ ? remote_.t_send_ns : 0;
+  out.echo_t_recv_ns = have_remote_ ? remote_.t_recv_ns : 0;
+  out.flags = 0;
+  out.dof = N;
+  for (int j = 0; j < N; ++j) {
+    out.q[j] = in_.q(j);
+    out.dq[j] = in_.dq(j);
+    out.ddq[j] = plant_.ddq()(j);  // the acceleration at t, as teleop-sim sends it
+    out.tau[j] = out_.F(j);
+    log.e[j] = out_.e(j);
+    log.de[j] = out_.de(j);
+    log.S[j] = out_.S(j);
+    log.F[j] = out_.F(j);
+    log.ext[j] = ext(j) + plant_.contact_torque()(j);
+  }
+  log.remote_seq = remote_.seq;
+  log.remote_writer_sn = remote_.writer_sn;
+  log.remote_t_send_ns = remote_.t_send_ns;
+  log.remote_t_recv_ns = remote_.t_recv_ns;
+  log.delay_est_ns = remote_.delay_est_ns;
+  log.offset_est_ns = remote_.offset_est_ns;
+  log.have_remote = have_remote_;
+  log.new_remote = fresh;
+  log.w_norm = ctrl_.weight_norm();
+}
+
+template class SideLoop<2>;
+template class SideLoop<3>;
+
+}  // namespace teleop::runtime

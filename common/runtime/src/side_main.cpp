@@ -1,0 +1,86 @@
+// teleop-master / teleop-slave command line.
+#include "teleop/runtime/side_main.hpp"
+
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "teleop/runtime/side.hpp"
+
+namespace teleop::runtime {
+namespace {
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+}  // namespace
+
+int side_main(int argc, char** argv, transport::Side side) {
+  const std::string name = transport::to_string(side);
+  const std::string other = side == transport::Side::kMaster ? "slave" : "master";
+  CLI::App app{"teleop-" + name + ": the " + name +
+               " side as its own process: the scenario's plant and controller at 1 kHz, state\n"
+               "samples over Fast DDS (UDPv4) through the netem shim that imposes the incoming\n"
+               "direction's delays, recording into --out. Start the " + other +
+               " with the same scenario; either may start first."};
+  std::string scenario_path, controller, out_dir, clock_mode = "assume_synchronized";
+  SideOptions o;
+  o.side = side;
+  double offset_ms = 0.0;
+  bool no_rt = false;
+  double duration = 0.0;
+  app.add_option("--scenario", scenario_path, "scenario file (Protobuf text format)")->required();
+  app.add_option("--controller", controller, "aftc or ftc (default: the scenario's)")
+      ->check(CLI::IsMember({"aftc", "ftc"}));
+  app.add_option("--out", out_dir, "output directory (default out/" + name + ")");
+  app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  app.add_option("--peer", o.peers, "the " + other + "'s IPv4 address (repeatable; unicast discovery)");
+  app.add_option("--interface", o.interfaces, "local IPv4 address to use (repeatable; default all)");
+  app.add_option("--clock-mode", clock_mode, "assume_synchronized (same host, PTP, chrony) or estimate")
+      ->check(CLI::IsMember({"assume_synchronized", "estimate"}));
+  app.add_option("--inject-clock-offset-ms", offset_ms, "shift this side's clock (testing the estimator)");
+  app.add_option("--wait-timeout", o.wait_timeout_s, "seconds to wait for the " + other)->check(CLI::PositiveNumber);
+  app.add_option("--duration", duration, "override the scenario's duration [s]")->check(CLI::PositiveNumber);
+  app.add_flag("--no-realtime", no_rt, "do not try SCHED_FIFO and mlockall");
+  app.add_flag("-q,--quiet", o.quiet, "no status line");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  for (const std::string& ip : o.peers) {
+    unsigned a, b, c, d;
+    char tail;
+    if (std::sscanf(ip.c_str(), "%u.%u.%u.%u%c", &a, &b, &c, &d, &tail) != 4 || a > 255 || b > 255 || c > 255 || d > 255) {
+      std::cerr << "teleop-" << name << ": --peer " << ip << ": expected an IPv4 address like 10.0.0.2\n";
+      return 2;
+    }
+  }
+  try {
+    o.scenario = config::load_scenario(scenario_path);
+    if (!controller.empty()) config::parse_controller(controller, o.scenario.controller);
+    if (duration > 0) o.scenario.simulation.duration_s = duration;
+  } catch (const ConfigError& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  }
+  o.out_dir = out_dir.empty() ? "out/" + name : out_dir;
+  o.clock_mode = clock_mode == "estimate" ? transport::ClockMode::kEstimate
+                                          : transport::ClockMode::kAssumeSynchronized;
+  o.inject_clock_offset_ns = static_cast<std::int64_t>(offset_ms * 1e6);
+  o.try_realtime = !no_rt;
+  o.stop = &g_stop;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  try {
+    return run_side(o);
+  } catch (const ConfigError& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "teleop-" << name << ": " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace teleop::runtime

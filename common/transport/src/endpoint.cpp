@@ -1,0 +1,339 @@
+// The DDS side of one process. The only file where the IDL types appear.
+#include "teleop/transport/endpoint.hpp"
+
+#include <condition_variable>
+#include <mutex>
+#include <stdexcept>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastrtps/utils/IPLocator.h>
+
+#include "teleopPubSubTypes.h"
+
+namespace teleop::transport {
+
+namespace dds = eprosima::fastdds::dds;
+
+const char* to_string(Side s) noexcept { return s == Side::kMaster ? "master" : "slave"; }
+
+std::uint64_t EndpointCounters::rejected_total() const noexcept {
+  std::uint64_t n = 0;
+  for (std::size_t k = 1; k < rejected.size(); ++k) n += rejected[k];
+  return n;
+}
+
+std::uint64_t hash_text(const std::string& text) noexcept {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+namespace {
+
+constexpr const char* kMasterTopic = "teleop_master_state";
+constexpr const char* kSlaveTopic = "teleop_slave_state";
+constexpr const char* kSessionTopic = "teleop_session";
+
+void to_idl(const SessionDigest& d, teleop::SessionInfo& s) {
+  s.side(d.side);
+  s.dof(d.dof);
+  s.controller(d.controller);
+  s.scenario_hash(d.scenario_hash);
+  s.scenario_name(d.scenario_name.substr(0, 64));
+  s.software_version(d.software_version.substr(0, 32));
+  s.start_unix_ns(d.start_unix_ns);
+}
+
+SessionDigest from_idl(const teleop::SessionInfo& s) {
+  SessionDigest d;
+  d.side = s.side();
+  d.dof = s.dof();
+  d.controller = s.controller();
+  d.scenario_hash = s.scenario_hash();
+  d.scenario_name = s.scenario_name();
+  d.software_version = s.software_version();
+  d.start_unix_ns = s.start_unix_ns();
+  return d;
+}
+
+}  // namespace
+
+// Tells the endpoint when its state writer matches the remote reader.
+struct StateWriterListener : dds::DataWriterListener {
+  std::atomic<bool>* matched = nullptr;
+  std::mutex* mu = nullptr;
+  std::condition_variable* cv = nullptr;
+  void on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& st) override {
+    matched->store(st.current_count > 0);
+    std::lock_guard<std::mutex> lock(*mu);
+    cv->notify_all();
+  }
+};
+
+struct Endpoint::Impl : dds::DataReaderListener {
+  EndpointOptions opt;
+  RealtimeClock clock;
+  std::unique_ptr<netem::Shim> shim;
+  ClockSync sync;
+  Mailbox<StateSample> inbox;
+
+  dds::DomainParticipant* participant = nullptr;
+  dds::DataWriter* state_writer = nullptr;
+  dds::DataReader* state_reader = nullptr;
+  dds::DataWriter* session_writer = nullptr;
+  dds::DataReader* session_reader = nullptr;
+
+  // Listener-thread state.
+  bool have_last = false;
+  std::uint64_t last_seq = 0;
+  std::atomic<std::uint64_t> received{0}, accepted{0};
+  std::array<std::atomic<std::uint64_t>, kRejectKinds> rejected{};
+  std::atomic<std::int64_t> offset_ns{0}, round_trip_ns{0}, bound_ns{0};
+  std::atomic<bool> writer_matched{false}, reader_matched{false};
+  std::atomic<bool> clock_valid{false};
+  std::atomic<std::uint64_t> clock_samples{0};
+
+  std::mutex mu;
+  std::condition_variable cv;
+  std::optional<SessionDigest> peer;
+  StateWriterListener writer_listener;
+
+  explicit Impl(const EndpointOptions& o)
+      : opt(o), clock(o.inject_clock_offset_ns), sync(o.clock) {
+    writer_listener.matched = &writer_matched;
+    writer_listener.mu = &mu;
+    writer_listener.cv = &cv;
+  }
+
+  ~Impl() override {
+    if (participant) {
+      participant->delete_contained_entities();
+      dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+    }
+  }
+
+  void on_data_available(dds::DataReader* reader) override {
+    if (reader == session_reader) {
+      teleop::SessionInfo s;
+      dds::SampleInfo info;
+      while (reader->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data || s.side() == to_string(opt.side)) continue;
+        std::lock_guard<std::mutex> lock(mu);
+        peer = from_idl(s);
+        cv.notify_all();
+      }
+      return;
+    }
+    teleop::JointState js;
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&js, &info) == ReturnCode_t::RETCODE_OK) {
+      const std::int64_t t_recv = clock.now_ns();
+      if (!info.valid_data) continue;
+      received.fetch_add(1, std::memory_order_relaxed);
+      StateSample s;
+      s.seq = js.seq();
+      s.t_send_ns = js.t_send_ns();
+      s.echo_t_send_ns = js.echo_t_send_ns();
+      s.echo_t_recv_ns = js.echo_t_recv_ns();
+      s.flags = js.flags();
+      s.dof = js.dof();
+      for (int k = 0; k < kMaxJoints; ++k) {
+        s.q[k] = js.q()[k];
+        s.dq[k] = js.dq()[k];
+        s.ddq[k] = js.ddq()[k];
+        s.tau[k] = js.tau()[k];
+      }
+      s.t_recv_ns = t_recv;
+      s.writer_sn = info.sample_identity.sequence_number().to64long();
+      const std::int64_t offset = sync.offset_ns();
+      const Reject r = check_sample(s, opt.limits, have_last, last_seq, offset);
+      rejected[static_cast<std::size_t>(r)].fetch_add(1, std::memory_order_relaxed);
+      if (r != Reject::kNone) continue;
+      have_last = true;
+      last_seq = s.seq;
+      // t1 = our send time echoed back, t2 = their receive time, t3 = their send, t4 = ours.
+      if (s.echo_t_send_ns != 0 && s.echo_t_recv_ns != 0) {
+        sync.on_sample(s.echo_t_send_ns, s.echo_t_recv_ns, s.t_send_ns, t_recv);
+      }
+      const ClockSyncEstimate est = sync.estimate();
+      s.offset_est_ns = sync.offset_ns();
+      s.delay_est_ns = sync.delay_ns(s.t_send_ns, t_recv);
+      offset_ns.store(s.offset_est_ns, std::memory_order_relaxed);
+      round_trip_ns.store(est.round_trip_ns, std::memory_order_relaxed);
+      bound_ns.store(est.asymmetry_bound_ns, std::memory_order_relaxed);
+      clock_valid.store(est.valid, std::memory_order_relaxed);
+      clock_samples.store(est.samples, std::memory_order_relaxed);
+      accepted.fetch_add(1, std::memory_order_relaxed);
+      inbox.write(s);
+    }
+  }
+
+  void on_subscription_matched(dds::DataReader* reader,
+                               const dds::SubscriptionMatchedStatus& st) override {
+    if (reader != state_reader) return;
+    reader_matched.store(st.current_count > 0);
+    std::lock_guard<std::mutex> lock(mu);
+    cv.notify_all();
+  }
+};
+
+namespace {
+
+template <typename T>
+T* require(T* p, const char* what) {
+  if (!p) throw std::runtime_error(std::string("DDS: ") + what + " failed");
+  return p;
+}
+
+}  // namespace
+
+Endpoint::Endpoint(const EndpointOptions& options, const SessionDigest& mine)
+    : impl_(std::make_unique<Impl>(options)) {
+  Impl& m = *impl_;
+  netem::ShimOptions shim_opt = options.shim;
+  shim_opt.interfaces = options.interfaces;
+  m.shim = std::make_unique<netem::Shim>(shim_opt);
+
+  dds::DomainParticipantQos pq = dds::PARTICIPANT_QOS_DEFAULT;
+  pq.name(std::string("teleop-") + to_string(options.side));
+  for (const std::string& peer : options.peers) {
+    eprosima::fastrtps::rtps::Locator_t loc;
+    eprosima::fastrtps::rtps::IPLocator::setIPv4(loc, peer);
+    pq.wire_protocol().builtin.initialPeersList.push_back(loc);
+  }
+  m.shim->attach(pq);  // UDPv4 only, through the shim; no shared memory
+  m.participant = require(dds::DomainParticipantFactory::get_instance()->create_participant(
+                              options.domain, pq),
+                          "create_participant");
+  for (dds::TypeSupport type : {dds::TypeSupport(new teleop::JointStatePubSubType()),
+                                dds::TypeSupport(new teleop::SessionInfoPubSubType())}) {
+    if (type.register_type(m.participant) != ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("DDS: register_type failed");
+    }
+  }
+  const bool master = options.side == Side::kMaster;
+  dds::Topic* own = require(m.participant->create_topic(master ? kMasterTopic : kSlaveTopic,
+                                                        "teleop::JointState", dds::TOPIC_QOS_DEFAULT),
+                            "create_topic (own state)");
+  dds::Topic* remote = require(m.participant->create_topic(master ? kSlaveTopic : kMasterTopic,
+                                                           "teleop::JointState", dds::TOPIC_QOS_DEFAULT),
+                               "create_topic (remote state)");
+  dds::Topic* session = require(m.participant->create_topic(kSessionTopic, "teleop::SessionInfo",
+                                                            dds::TOPIC_QOS_DEFAULT),
+                                "create_topic (session)");
+  dds::Publisher* pub = require(m.participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT), "create_publisher");
+  dds::Subscriber* sub = require(m.participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT), "create_subscriber");
+
+  // State: BEST_EFFORT, KEEP_LAST 1, data sharing off (it would bypass the shim).
+  dds::DataWriterQos wq = dds::DATAWRITER_QOS_DEFAULT;
+  wq.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
+  wq.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  wq.history().depth = 1;
+  wq.data_sharing().off();
+  dds::DataReaderQos rq = dds::DATAREADER_QOS_DEFAULT;
+  rq.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
+  rq.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  rq.history().depth = 1;
+  rq.data_sharing().off();
+  m.state_writer = require(pub->create_datawriter(own, wq, &m.writer_listener),
+                           "create_datawriter (state)");
+  m.state_reader = require(sub->create_datareader(remote, rq, &m), "create_datareader (state)");
+
+  // Session: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1, so a late joiner still gets the digest.
+  dds::DataWriterQos sw = dds::DATAWRITER_QOS_DEFAULT;
+  sw.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+  sw.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  sw.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  sw.history().depth = 1;
+  sw.data_sharing().off();
+  dds::DataReaderQos sr = dds::DATAREADER_QOS_DEFAULT;
+  sr.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+  sr.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  sr.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  sr.history().depth = 2;
+  sr.data_sharing().off();
+  m.session_writer = require(pub->create_datawriter(session, sw), "create_datawriter (session)");
+  m.session_reader = require(sub->create_datareader(session, sr, &m), "create_datareader (session)");
+  update_session(mine);
+}
+
+Endpoint::~Endpoint() = default;
+
+void Endpoint::update_session(const SessionDigest& mine) {
+  teleop::SessionInfo s;
+  to_idl(mine, s);
+  impl_->session_writer->write(&s);
+}
+
+std::optional<SessionDigest> Endpoint::wait_for_peer(std::chrono::milliseconds timeout,
+                                                     const std::atomic<bool>& stop) {
+  Impl& m = *impl_;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  std::unique_lock<std::mutex> lock(m.mu);
+  while (!stop.load()) {
+    if (m.peer && m.writer_matched.load() && m.reader_matched.load()) return m.peer;
+    if (m.cv.wait_until(lock, std::min(deadline, std::chrono::steady_clock::now() +
+                                                      std::chrono::milliseconds(100))) ==
+            std::cv_status::timeout &&
+        std::chrono::steady_clock::now() >= deadline) {
+      break;
+    }
+  }
+  return std::nullopt;
+}
+
+void Endpoint::publish(StateSample& s) {
+  teleop::JointState js;
+  js.seq(s.seq);
+  s.t_send_ns = impl_->clock.now_ns();
+  js.t_send_ns(s.t_send_ns);
+  js.echo_t_send_ns(s.echo_t_send_ns);
+  js.echo_t_recv_ns(s.echo_t_recv_ns);
+  js.flags(s.flags);
+  js.dof(s.dof);
+  for (int k = 0; k < kMaxJoints; ++k) {
+    js.q()[k] = s.q[k];
+    js.dq()[k] = s.dq[k];
+    js.ddq()[k] = s.ddq[k];
+    js.tau()[k] = s.tau[k];
+  }
+  impl_->state_writer->write(&js);
+}
+
+Mailbox<StateSample>& Endpoint::inbox() noexcept { return impl_->inbox; }
+
+EndpointCounters Endpoint::counters() const noexcept {
+  EndpointCounters c;
+  c.received = impl_->received.load();
+  c.accepted = impl_->accepted.load();
+  for (std::size_t k = 0; k < c.rejected.size(); ++k) c.rejected[k] = impl_->rejected[k].load();
+  return c;
+}
+
+ClockSyncEstimate Endpoint::clock_estimate() const noexcept {
+  ClockSyncEstimate e{};
+  e.valid = impl_->clock_valid.load();
+  e.offset_ns = impl_->offset_ns.load();
+  e.round_trip_ns = impl_->round_trip_ns.load();
+  e.asymmetry_bound_ns = impl_->bound_ns.load();
+  e.samples = impl_->clock_samples.load();
+  return e;
+}
+
+const RealtimeClock& Endpoint::clock() const noexcept { return impl_->clock; }
+netem::Shim& Endpoint::shim() noexcept { return *impl_->shim; }
+bool Endpoint::peer_alive() const noexcept { return impl_->reader_matched.load(); }
+
+}  // namespace teleop::transport

@@ -1,0 +1,50 @@
+// Received-sample checks: finite, right DOF, plausible magnitudes, newer seq, sane timestamps.
+#include <cmath>
+
+#include "teleop/transport/sample.hpp"
+
+namespace teleop::transport {
+
+const char* to_string(Reject r) noexcept {
+  switch (r) {
+    case Reject::kNone: return "accepted";
+    case Reject::kNotFinite: return "not_finite";
+    case Reject::kWrongDof: return "wrong_dof";
+    case Reject::kMagnitude: return "magnitude";
+    case Reject::kOldSeq: return "old_seq";
+    case Reject::kTime: return "timestamp";
+  }
+  return "unknown";
+}
+
+namespace {
+bool within(const std::array<double, kMaxJoints>& v, std::uint32_t dof, double limit, bool& finite) noexcept {
+  for (std::uint32_t k = 0; k < dof; ++k) {
+    if (!std::isfinite(v[k])) {
+      finite = false;
+      return false;
+    }
+    if (std::abs(v[k]) > limit) return false;
+  }
+  return true;
+}
+}  // namespace
+
+Reject check_sample(const StateSample& s, const SampleLimits& lim, bool have_last,
+                    std::uint64_t last_seq, std::int64_t clock_offset_ns) noexcept {
+  if (s.dof != lim.dof) return Reject::kWrongDof;
+  bool finite = true;
+  const bool ok = within(s.q, s.dof, lim.max_abs_q_rad, finite) &&
+                  within(s.dq, s.dof, lim.max_abs_dq_rad_s, finite) &&
+                  within(s.ddq, s.dof, lim.max_abs_ddq_rad_s2, finite) &&
+                  within(s.tau, s.dof, lim.max_abs_tau_nm, finite);
+  if (!finite) return Reject::kNotFinite;
+  if (!ok) return Reject::kMagnitude;
+  if (have_last && s.seq <= last_seq) return Reject::kOldSeq;
+  // The sender's stamp in our clock: t_send - offset (offset = remote - local).
+  const std::int64_t age = s.t_recv_ns - (s.t_send_ns - clock_offset_ns);
+  if (age < -lim.max_future_ns || age > lim.max_age_ns) return Reject::kTime;
+  return Reject::kNone;
+}
+
+}  // namespace teleop::transport
