@@ -1,5 +1,6 @@
 // teleop-compare: how far one run's errors are from another's (a networked run against its
 // offline replay): max and RMS of the e_m, e_s differences, row by row of trajectory.csv.
+#include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -7,8 +8,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 namespace {
 
@@ -37,13 +36,16 @@ Table read_csv(const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"teleop-compare: compares the position errors of two runs (trajectory.csv in each\n"
-               "directory, e.g. teleop-report outputs) row by row and prints JSON: the max and RMS\n"
-               "of the differences of em_*, es_*, and the RMS error of the first run."};
+  CLI::App app{
+      "teleop-compare: compares the position errors of two runs (trajectory.csv in each\n"
+      "directory, e.g. teleop-report outputs) row by row and prints JSON: the max and RMS\n"
+      "of the differences of em_*, es_*, and the RMS error of the first run."};
   std::string a_dir, b_dir;
   double from_s = 0.0;
-  app.add_option("RUN_A", a_dir, "directory with trajectory.csv (the reference, e.g. networked)")->required();
-  app.add_option("RUN_B", b_dir, "directory with trajectory.csv (e.g. the offline replay)")->required();
+  app.add_option("RUN_A", a_dir, "directory with trajectory.csv (the reference, e.g. networked)")
+      ->required();
+  app.add_option("RUN_B", b_dir, "directory with trajectory.csv (e.g. the offline replay)")
+      ->required();
   app.add_option("--from", from_s, "compare rows with t >= this [s]");
   try {
     app.parse(argc, argv);
@@ -76,9 +78,10 @@ int main(int argc, char** argv) {
     }
     const double rms_diff = count ? std::sqrt(sum_sq_diff / static_cast<double>(count)) : 0.0;
     const double rms_a = count ? std::sqrt(sum_sq_a / static_cast<double>(count)) : 0.0;
-    std::printf("{\"rows\": %zu, \"from_s\": %g, \"max_diff_rad\": %.6g, \"rms_diff_rad\": %.6g, "
-                "\"rms_error_rad\": %.6g, \"rms_diff_over_rms_error\": %.4g}\n",
-                n, from_s, max_diff, rms_diff, rms_a, rms_a > 0 ? rms_diff / rms_a : 0.0);
+    std::printf(
+        "{\"rows\": %zu, \"from_s\": %g, \"max_diff_rad\": %.6g, \"rms_diff_rad\": %.6g, "
+        "\"rms_error_rad\": %.6g, \"rms_diff_over_rms_error\": %.4g}\n",
+        n, from_s, max_diff, rms_diff, rms_a, rms_a > 0 ? rms_diff / rms_a : 0.0);
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "teleop-compare: " << e.what() << "\n";

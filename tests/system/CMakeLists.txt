@@ -9,3 +9,14 @@ target_compile_definitions(test_sim_cases PRIVATE
 add_dependencies(test_sim_cases teleop-sim teleop-bounds teleop-report)
 gtest_discover_tests(test_sim_cases DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS system TIMEOUT 300)
+include(${CMAKE_CURRENT_SOURCE_DIR}/deploy_tests.cmake OPTIONAL)
+
+add_executable(test_networked test_networked.cpp)
+target_link_libraries(test_networked PRIVATE teleop::test_support GTest::gtest_main teleop::warnings)
+target_compile_definitions(test_networked PRIVATE
+  TELEOP_MASTER_BIN="$<TARGET_FILE:teleop-master>"
+  TELEOP_SLAVE_BIN="$<TARGET_FILE:teleop-slave>"
+  TELEOP_REPORT_BIN="$<TARGET_FILE:teleop-report>")
+add_dependencies(test_networked teleop-master teleop-slave teleop-report)
+gtest_discover_tests(test_networked DISCOVERY_MODE PRE_TEST
+  PROPERTIES LABELS system TIMEOUT 200 RUN_SERIAL TRUE)

@@ -43,8 +43,9 @@ timespec to_timespec(std::int64_t ns) {
 double pct(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(std::ceil(q * static_cast<double>(v.size()))) -
-                                      (v.size() > 0 ? 1 : 0))];
+  return v[std::min(
+      v.size() - 1,
+      static_cast<size_t>(std::ceil(q * static_cast<double>(v.size()))) - (v.size() > 0 ? 1 : 0))];
 }
 
 std::string num(double v) {
@@ -96,25 +97,38 @@ int run_dof(const SideOptions& o) {
   mine.software_version = "0.1.0";
   transport::Endpoint ep(eo, mine);
 
-  if (!o.quiet) std::fprintf(stderr, "%s: waiting for the %s (up to %.0f s)\n", name, master ? "slave" : "master", o.wait_timeout_s);
+  if (!o.quiet)
+    std::fprintf(stderr, "%s: waiting for the %s (up to %.0f s)\n", name,
+                 master ? "slave" : "master", o.wait_timeout_s);
   const auto timeout = std::chrono::milliseconds(static_cast<long>(o.wait_timeout_s * 1000));
   std::optional<transport::SessionDigest> peer = ep.wait_for_peer(timeout, *o.stop);
   if (o.stop->load()) return 130;
   if (!peer) {
-    std::fprintf(stderr, "%s: the %s did not appear within %.0f s (domain %d, peers %s); is it running and reachable?\n",
+    std::fprintf(stderr,
+                 "%s: the %s did not appear within %.0f s (domain %d, peers %s); is it running and "
+                 "reachable?\n",
                  name, master ? "slave" : "master", o.wait_timeout_s, o.domain,
                  o.peers.empty() ? "multicast" : o.peers.front().c_str());
     return 1;
   }
   if (peer->dof != mine.dof || peer->controller != mine.controller ||
       peer->scenario_hash != mine.scenario_hash) {
-    std::fprintf(stderr,
-                 "%s: refusing the %s: it runs dof %u, controller %s, scenario '%s' (hash %016llx); "
-                 "this side runs dof %u, controller %s, scenario '%s' (hash %016llx)\n",
-                 name, peer->side.c_str(), peer->dof, peer->controller.c_str(), peer->scenario_name.c_str(),
-                 static_cast<unsigned long long>(peer->scenario_hash), mine.dof, mine.controller.c_str(),
-                 mine.scenario_name.c_str(), static_cast<unsigned long long>(mine.scenario_hash));
+    std::fprintf(
+        stderr,
+        "%s: refusing the %s: it runs dof %u, controller %s, scenario '%s' (hash %016llx); "
+        "this side runs dof %u, controller %s, scenario '%s' (hash %016llx)\n",
+        name, peer->side.c_str(), peer->dof, peer->controller.c_str(), peer->scenario_name.c_str(),
+        static_cast<unsigned long long>(peer->scenario_hash), mine.dof, mine.controller.c_str(),
+        mine.scenario_name.c_str(), static_cast<unsigned long long>(mine.scenario_hash));
+    ep.flush_session(std::chrono::seconds(3));  // let the other side see why
     return 2;
+  }
+  if (!ep.wait_matched(timeout, *o.stop)) {
+    if (o.stop->load()) return 130;
+    std::fprintf(stderr,
+                 "%s: the %s's session was seen but its state topic never matched (%.0f s)\n", name,
+                 peer->side.c_str(), o.wait_timeout_s);
+    return 1;
   }
   // The common start: the master proposes a CLOCK_REALTIME instant, the slave adopts it.
   std::int64_t start_rt = 0;
@@ -133,7 +147,10 @@ int run_dof(const SideOptions& o) {
   // t = 0 of the incoming link's model is the common start, as in teleop-sim (steady_clock is
   // CLOCK_MONOTONIC on Linux).
   ep.shim().set_epoch(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(start_mono)));
-  if (!o.quiet) std::fprintf(stderr, "%s: matched the %s; running %.1f s from t0 in %.2f s\n", name, peer->side.c_str(), sc.simulation.duration_s, static_cast<double>(start_rt - ep.clock().now_ns()) * 1e-9);
+  if (!o.quiet)
+    std::fprintf(stderr, "%s: matched the %s; running %.1f s from t0 in %.2f s\n", name,
+                 peer->side.c_str(), sc.simulation.duration_s,
+                 static_cast<double>(start_rt - ep.clock().now_ns()) * 1e-9);
 
   recording::HeaderInfo header;
   header.software_version = mine.software_version;
@@ -180,7 +197,8 @@ int run_dof(const SideOptions& o) {
       for (int j = 0; j < N; ++j) me = std::max(me, std::abs(log.e[j]));
       live.k.store(k, std::memory_order_relaxed);
       live.max_e.store(me, std::memory_order_relaxed);
-      live.delay_est_ms.store(static_cast<double>(log.delay_est_ns) * 1e-6, std::memory_order_relaxed);
+      live.delay_est_ms.store(static_cast<double>(log.delay_est_ns) * 1e-6,
+                              std::memory_order_relaxed);
       live.misses.store(static_cast<std::uint64_t>(misses), std::memory_order_relaxed);
       if (o.stop->load(std::memory_order_relaxed)) break;
     }
@@ -191,8 +209,11 @@ int run_dof(const SideOptions& o) {
     sched_param sp{};
     sp.sched_priority = 80;
     const int rc = pthread_setschedparam(control.native_handle(), SCHED_FIFO, &sp);
-    if (rc != 0 && !o.quiet) std::fprintf(stderr, "%s: warning: SCHED_FIFO not available (%s); running SCHED_OTHER\n", name, std::strerror(rc));
-    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0 && !o.quiet) std::fprintf(stderr, "%s: warning: mlockall failed (%s)\n", name, std::strerror(errno));
+    if (rc != 0 && !o.quiet)
+      std::fprintf(stderr, "%s: warning: SCHED_FIFO not available (%s); running SCHED_OTHER\n",
+                   name, std::strerror(rc));
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0 && !o.quiet)
+      std::fprintf(stderr, "%s: warning: mlockall failed (%s)\n", name, std::strerror(errno));
   }
 
   // Publisher: DDS writes take locks, so they happen here, woken per sample.
@@ -215,7 +236,9 @@ int run_dof(const SideOptions& o) {
   std::vector<double> est_err_ms, true_ms, lateness_us;
   est_err_ms.reserve(static_cast<size_t>(steps));
   lateness_us.reserve(static_cast<size_t>(steps));
-  sim::MetricsAccumulator metrics(mine.controller, {sc.metrics.late_from_s, sc.metrics.settle_tol_rad, sc.metrics.bound_limit, h});
+  sim::MetricsAccumulator metrics(
+      mine.controller,
+      {sc.metrics.late_from_s, sc.metrics.settle_tol_rad, sc.metrics.bound_limit, h});
   std::thread recorder([&] {
     pthread_setname_np(pthread_self(), "recorder");
     constexpr std::size_t kSn = 1 << 14;  // writer SN -> true delay, recent samples
@@ -233,7 +256,8 @@ int run_dof(const SideOptions& o) {
           truth.push_back(gt[i]);
           if (gt[i].drop == netem::DropReason::kNone && !gt[i].duplicate) {
             sn_key[gt[i].writer_sn % kSn] = gt[i].writer_sn;
-            sn_delay[gt[i].writer_sn % kSn] = static_cast<double>(gt[i].due_ns - gt[i].arrival_ns) * 1e-9;
+            sn_delay[gt[i].writer_sn % kSn] =
+                static_cast<double>(gt[i].due_ns - gt[i].arrival_ns) * 1e-9;
           }
         }
       }
@@ -249,8 +273,13 @@ int run_dof(const SideOptions& o) {
         std::vector<double>& F = master ? rec.fm : rec.fs;
         std::vector<double>& ext = master ? rec.fh : rec.fe;
         for (int j = 0; j < N; ++j) {
-          q[j] = l.q[j]; dq[j] = l.dq[j]; e[j] = l.e[j]; de[j] = l.de[j];
-          S[j] = l.S[j]; F[j] = l.F[j]; ext[j] = l.ext[j];
+          q[j] = l.q[j];
+          dq[j] = l.dq[j];
+          e[j] = l.e[j];
+          de[j] = l.de[j];
+          S[j] = l.S[j];
+          F[j] = l.F[j];
+          ext[j] = l.ext[j];
         }
         // The incoming direction's delay of the sample in use: true (the shim) and estimated.
         double dt_true = NAN;
@@ -293,10 +322,13 @@ int run_dof(const SideOptions& o) {
     std::fprintf(stderr,
                  "%s t=%6.1f/%.0f s |e|max %.4f rad  dT_est %6.1f ms  offset %+7.2f ms  rx %llu  "
                  "rejected %llu  shim drop %llu  misses %llu%s\n",
-                 name, static_cast<double>(live.k.load()) * h, sc.simulation.duration_s, live.max_e.load(),
-                 live.delay_est_ms.load(), static_cast<double>(ce.offset_ns) * 1e-6,
-                 static_cast<unsigned long long>(c.accepted), static_cast<unsigned long long>(c.rejected_total()),
-                 static_cast<unsigned long long>(ss.dropped), static_cast<unsigned long long>(live.misses.load()),
+                 name, static_cast<double>(live.k.load()) * h, sc.simulation.duration_s,
+                 live.max_e.load(), live.delay_est_ms.load(),
+                 static_cast<double>(ce.offset_ns) * 1e-6,
+                 static_cast<unsigned long long>(c.accepted),
+                 static_cast<unsigned long long>(c.rejected_total()),
+                 static_cast<unsigned long long>(ss.dropped),
+                 static_cast<unsigned long long>(live.misses.load()),
                  ep.peer_alive() ? "" : "  (peer gone)");
   }
   (void)t_start;
@@ -329,8 +361,9 @@ int run_dof(const SideOptions& o) {
     trace.push_back({static_cast<double>(g.writer_sn - 1) * h,
                      drop ? 0.0 : static_cast<double>(g.due_ns - g.arrival_ns) * 1e-9, drop});
   }
-  std::sort(trace.begin(), trace.end(),
-            [](const netem::TraceRow& a, const netem::TraceRow& b) { return a.t_send_s < b.t_send_s; });
+  std::sort(trace.begin(), trace.end(), [](const netem::TraceRow& a, const netem::TraceRow& b) {
+    return a.t_send_s < b.t_send_s;
+  });
   if (!trace.empty()) netem::save_trace((fs::path(o.out_dir) / "packets_in.csv").string(), trace);
   const sim::Metrics m = metrics.finish();
   std::ofstream((fs::path(o.out_dir) / "metrics.json").string()) << sim::to_json(m);
@@ -344,28 +377,48 @@ int run_dof(const SideOptions& o) {
        << "  \"steps\": " << static_cast<long long>(steps_run) << ",\n"
        << "  \"deadline_misses\": " << misses << ",\n"
        << "  \"deadline_miss_ratio\": " << num(static_cast<double>(misses) / steps_run) << ",\n"
-       << "  \"loop_lateness_us\": {\"p50\": " << num(pct(lateness_us, 0.5)) << ", \"p99\": " << num(pct(lateness_us, 0.99)) << ", \"max\": " << num(pct(lateness_us, 1.0)) << "},\n"
-       << "  \"delay_in_ms\": {\"p50\": " << num(pct(true_ms, 0.5)) << ", \"p99\": " << num(pct(true_ms, 0.99)) << ", \"max\": " << num(pct(true_ms, 1.0)) << "},\n"
-       << "  \"delay_est_error_ms\": {\"p50\": " << num(pct(est_err_ms, 0.5)) << ", \"p99\": " << num(pct(est_err_ms, 0.99)) << "},\n"
-       << "  \"loss_in\": " << num(delivered + dropped ? static_cast<double>(dropped) / static_cast<double>(delivered + dropped) : 0.0) << ",\n"
+       << "  \"loop_lateness_us\": {\"p50\": " << num(pct(lateness_us, 0.5))
+       << ", \"p99\": " << num(pct(lateness_us, 0.99))
+       << ", \"max\": " << num(pct(lateness_us, 1.0)) << "},\n"
+       << "  \"delay_in_ms\": {\"p50\": " << num(pct(true_ms, 0.5))
+       << ", \"p99\": " << num(pct(true_ms, 0.99)) << ", \"max\": " << num(pct(true_ms, 1.0))
+       << "},\n"
+       << "  \"delay_est_error_ms\": {\"p50\": " << num(pct(est_err_ms, 0.5))
+       << ", \"p99\": " << num(pct(est_err_ms, 0.99)) << "},\n"
+       << "  \"loss_in\": "
+       << num(delivered + dropped
+                  ? static_cast<double>(dropped) / static_cast<double>(delivered + dropped)
+                  : 0.0)
+       << ",\n"
        << "  \"samples_received\": " << c.received << ",\n"
        << "  \"samples_rejected\": " << c.rejected_total() << ",\n"
        << "  \"rejected\": {";
   for (int r = 1; r < transport::kRejectKinds; ++r) {
-    side << (r > 1 ? ", " : "") << "\"" << transport::to_string(static_cast<transport::Reject>(r)) << "\": " << c.rejected[static_cast<size_t>(r)];
+    side << (r > 1 ? ", " : "") << "\"" << transport::to_string(static_cast<transport::Reject>(r))
+         << "\": " << c.rejected[static_cast<size_t>(r)];
   }
   side << "},\n"
-       << "  \"clock_mode\": \"" << (o.clock_mode == transport::ClockMode::kEstimate ? "estimate" : "assume_synchronized") << "\",\n"
+       << "  \"clock_mode\": \""
+       << (o.clock_mode == transport::ClockMode::kEstimate ? "estimate" : "assume_synchronized")
+       << "\",\n"
        << "  \"clock_offset_est_ms\": " << num(static_cast<double>(ce.offset_ns) * 1e-6) << ",\n"
-       << "  \"clock_offset_bound_ms\": " << num(static_cast<double>(ce.asymmetry_bound_ns) * 1e-6) << ",\n"
-       << "  \"clock_round_trip_ms\": " << num(static_cast<double>(ce.round_trip_ns) * 1e-6) << ",\n"
-       << "  \"injected_clock_offset_ms\": " << num(static_cast<double>(o.inject_clock_offset_ns) * 1e-6) << ",\n"
-       << "  \"shim\": {\"datagrams\": " << ss.user_datagrams << ", \"dropped\": " << ss.dropped << ", \"duplicated\": " << ss.duplicated << ", \"released_late\": " << ss.released_late << ", \"queue_high_water\": " << ss.queue_high_water << "},\n"
+       << "  \"clock_offset_bound_ms\": " << num(static_cast<double>(ce.asymmetry_bound_ns) * 1e-6)
+       << ",\n"
+       << "  \"clock_round_trip_ms\": " << num(static_cast<double>(ce.round_trip_ns) * 1e-6)
+       << ",\n"
+       << "  \"injected_clock_offset_ms\": "
+       << num(static_cast<double>(o.inject_clock_offset_ns) * 1e-6) << ",\n"
+       << "  \"shim\": {\"datagrams\": " << ss.user_datagrams << ", \"dropped\": " << ss.dropped
+       << ", \"duplicated\": " << ss.duplicated << ", \"released_late\": " << ss.released_late
+       << ", \"queue_high_water\": " << ss.queue_high_water << "},\n"
        << "  \"log_dropped\": " << log_dropped << "\n}\n";
   if (!o.quiet) {
-    std::fprintf(stderr, "%s: done, %lld steps, %llu deadline misses, rms_error_late %.4f rad (this side), rejected %llu; wrote %s\n",
-                 name, static_cast<long long>(steps_run), static_cast<unsigned long long>(misses), m.rms_error_late_rad,
-                 static_cast<unsigned long long>(c.rejected_total()), o.out_dir.c_str());
+    std::fprintf(stderr,
+                 "%s: done, %lld steps, %llu deadline misses, rms_error_late %.4f rad (this side), "
+                 "rejected %llu; wrote %s\n",
+                 name, static_cast<long long>(steps_run), static_cast<unsigned long long>(misses),
+                 m.rms_error_late_rad, static_cast<unsigned long long>(c.rejected_total()),
+                 o.out_dir.c_str());
   }
   return o.stop->load() ? 130 : 0;
 }

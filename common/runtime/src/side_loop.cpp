@@ -36,9 +36,10 @@ void SideLoop<N>::configure(const config::Scenario& sc, bool master) {
   const config::SideConfig& own = master ? sc.master : sc.slave;
   const config::SideConfig& other = master ? sc.slave : sc.master;
   ctrl_.configure(sc.controller, own.aftc, own.ftc, arm_params<N>(own.nominal), h_);
-  const dynamics::Integrator integ = sc.simulation.integrator == config::IntegratorKind::kSemiImplicitEuler
-                                         ? dynamics::Integrator::kSemiImplicitEuler
-                                         : dynamics::Integrator::kRk4;
+  const dynamics::Integrator integ =
+      sc.simulation.integrator == config::IntegratorKind::kSemiImplicitEuler
+          ? dynamics::Integrator::kSemiImplicitEuler
+          : dynamics::Integrator::kRk4;
   plant_ = dynamics::Plant<N>(arm_params<N>(own.plant), disturbance<N>(own), integ);
   Vec<N> q0, dq0;
   for (int k = 0; k < N; ++k) {

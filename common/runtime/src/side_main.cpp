@@ -1,11 +1,10 @@
 // teleop-master / teleop-slave command line.
 #include "teleop/runtime/side_main.hpp"
 
+#include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
-
-#include <CLI/CLI.hpp>
 
 #include "teleop/runtime/side.hpp"
 
@@ -21,8 +20,8 @@ int side_main(int argc, char** argv, transport::Side side) {
   CLI::App app{"teleop-" + name + ": the " + name +
                " side as its own process: the scenario's plant and controller at 1 kHz, state\n"
                "samples over Fast DDS (UDPv4) through the netem shim that imposes the incoming\n"
-               "direction's delays, recording into --out. Start the " + other +
-               " with the same scenario; either may start first."};
+               "direction's delays, recording into --out. Start the " +
+               other + " with the same scenario; either may start first."};
   std::string scenario_path, controller, out_dir, clock_mode = "assume_synchronized";
   SideOptions o;
   o.side = side;
@@ -34,13 +33,19 @@ int side_main(int argc, char** argv, transport::Side side) {
       ->check(CLI::IsMember({"aftc", "ftc"}));
   app.add_option("--out", out_dir, "output directory (default out/" + name + ")");
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232));
-  app.add_option("--peer", o.peers, "the " + other + "'s IPv4 address (repeatable; unicast discovery)");
-  app.add_option("--interface", o.interfaces, "local IPv4 address to use (repeatable; default all)");
-  app.add_option("--clock-mode", clock_mode, "assume_synchronized (same host, PTP, chrony) or estimate")
+  app.add_option("--peer", o.peers,
+                 "the " + other + "'s IPv4 address (repeatable; unicast discovery)");
+  app.add_option("--interface", o.interfaces,
+                 "local IPv4 address to use (repeatable; default all)");
+  app.add_option("--clock-mode", clock_mode,
+                 "assume_synchronized (same host, PTP, chrony) or estimate")
       ->check(CLI::IsMember({"assume_synchronized", "estimate"}));
-  app.add_option("--inject-clock-offset-ms", offset_ms, "shift this side's clock (testing the estimator)");
-  app.add_option("--wait-timeout", o.wait_timeout_s, "seconds to wait for the " + other)->check(CLI::PositiveNumber);
-  app.add_option("--duration", duration, "override the scenario's duration [s]")->check(CLI::PositiveNumber);
+  app.add_option("--inject-clock-offset-ms", offset_ms,
+                 "shift this side's clock (testing the estimator)");
+  app.add_option("--wait-timeout", o.wait_timeout_s, "seconds to wait for the " + other)
+      ->check(CLI::PositiveNumber);
+  app.add_option("--duration", duration, "override the scenario's duration [s]")
+      ->check(CLI::PositiveNumber);
   app.add_flag("--no-realtime", no_rt, "do not try SCHED_FIFO and mlockall");
   app.add_flag("-q,--quiet", o.quiet, "no status line");
   try {
@@ -51,8 +56,10 @@ int side_main(int argc, char** argv, transport::Side side) {
   for (const std::string& ip : o.peers) {
     unsigned a, b, c, d;
     char tail;
-    if (std::sscanf(ip.c_str(), "%u.%u.%u.%u%c", &a, &b, &c, &d, &tail) != 4 || a > 255 || b > 255 || c > 255 || d > 255) {
-      std::cerr << "teleop-" << name << ": --peer " << ip << ": expected an IPv4 address like 10.0.0.2\n";
+    if (std::sscanf(ip.c_str(), "%u.%u.%u.%u%c", &a, &b, &c, &d, &tail) != 4 || a > 255 ||
+        b > 255 || c > 255 || d > 255) {
+      std::cerr << "teleop-" << name << ": --peer " << ip
+                << ": expected an IPv4 address like 10.0.0.2\n";
       return 2;
     }
   }

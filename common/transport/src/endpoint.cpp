@@ -1,10 +1,9 @@
 // The DDS side of one process. The only file where the IDL types appear.
 #include "teleop/transport/endpoint.hpp"
 
-#include <condition_variable>
-#include <mutex>
-#include <stdexcept>
+#include <fastrtps/utils/IPLocator.h>
 
+#include <condition_variable>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -15,7 +14,8 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
-#include <fastrtps/utils/IPLocator.h>
+#include <mutex>
+#include <stdexcept>
 
 #include "teleopPubSubTypes.h"
 
@@ -110,8 +110,7 @@ struct Endpoint::Impl : dds::DataReaderListener {
   std::optional<SessionDigest> peer;
   StateWriterListener writer_listener;
 
-  explicit Impl(const EndpointOptions& o)
-      : opt(o), clock(o.inject_clock_offset_ns), sync(o.clock) {
+  explicit Impl(const EndpointOptions& o) : opt(o), clock(o.inject_clock_offset_ns), sync(o.clock) {
     writer_listener.matched = &writer_matched;
     writer_listener.mu = &mu;
     writer_listener.cv = &cv;
@@ -214,9 +213,9 @@ Endpoint::Endpoint(const EndpointOptions& options, const SessionDigest& mine)
     pq.wire_protocol().builtin.initialPeersList.push_back(loc);
   }
   m.shim->attach(pq);  // UDPv4 only, through the shim; no shared memory
-  m.participant = require(dds::DomainParticipantFactory::get_instance()->create_participant(
-                              options.domain, pq),
-                          "create_participant");
+  m.participant =
+      require(dds::DomainParticipantFactory::get_instance()->create_participant(options.domain, pq),
+              "create_participant");
   for (dds::TypeSupport type : {dds::TypeSupport(new teleop::JointStatePubSubType()),
                                 dds::TypeSupport(new teleop::SessionInfoPubSubType())}) {
     if (type.register_type(m.participant) != ReturnCode_t::RETCODE_OK) {
@@ -224,17 +223,21 @@ Endpoint::Endpoint(const EndpointOptions& options, const SessionDigest& mine)
     }
   }
   const bool master = options.side == Side::kMaster;
-  dds::Topic* own = require(m.participant->create_topic(master ? kMasterTopic : kSlaveTopic,
-                                                        "teleop::JointState", dds::TOPIC_QOS_DEFAULT),
-                            "create_topic (own state)");
-  dds::Topic* remote = require(m.participant->create_topic(master ? kSlaveTopic : kMasterTopic,
-                                                           "teleop::JointState", dds::TOPIC_QOS_DEFAULT),
-                               "create_topic (remote state)");
-  dds::Topic* session = require(m.participant->create_topic(kSessionTopic, "teleop::SessionInfo",
-                                                            dds::TOPIC_QOS_DEFAULT),
-                                "create_topic (session)");
-  dds::Publisher* pub = require(m.participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT), "create_publisher");
-  dds::Subscriber* sub = require(m.participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT), "create_subscriber");
+  dds::Topic* own =
+      require(m.participant->create_topic(master ? kMasterTopic : kSlaveTopic, "teleop::JointState",
+                                          dds::TOPIC_QOS_DEFAULT),
+              "create_topic (own state)");
+  dds::Topic* remote =
+      require(m.participant->create_topic(master ? kSlaveTopic : kMasterTopic, "teleop::JointState",
+                                          dds::TOPIC_QOS_DEFAULT),
+              "create_topic (remote state)");
+  dds::Topic* session = require(
+      m.participant->create_topic(kSessionTopic, "teleop::SessionInfo", dds::TOPIC_QOS_DEFAULT),
+      "create_topic (session)");
+  dds::Publisher* pub =
+      require(m.participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT), "create_publisher");
+  dds::Subscriber* sub =
+      require(m.participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT), "create_subscriber");
 
   // State: BEST_EFFORT, KEEP_LAST 1, data sharing off (it would bypass the shim).
   dds::DataWriterQos wq = dds::DATAWRITER_QOS_DEFAULT;
@@ -247,8 +250,8 @@ Endpoint::Endpoint(const EndpointOptions& options, const SessionDigest& mine)
   rq.history().kind = dds::KEEP_LAST_HISTORY_QOS;
   rq.history().depth = 1;
   rq.data_sharing().off();
-  m.state_writer = require(pub->create_datawriter(own, wq, &m.writer_listener),
-                           "create_datawriter (state)");
+  m.state_writer =
+      require(pub->create_datawriter(own, wq, &m.writer_listener), "create_datawriter (state)");
   m.state_reader = require(sub->create_datareader(remote, rq, &m), "create_datareader (state)");
 
   // Session: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1, so a late joiner still gets the digest.
@@ -265,7 +268,8 @@ Endpoint::Endpoint(const EndpointOptions& options, const SessionDigest& mine)
   sr.history().depth = 2;
   sr.data_sharing().off();
   m.session_writer = require(pub->create_datawriter(session, sw), "create_datawriter (session)");
-  m.session_reader = require(sub->create_datareader(session, sr, &m), "create_datareader (session)");
+  m.session_reader =
+      require(sub->create_datareader(session, sr, &m), "create_datareader (session)");
   update_session(mine);
 }
 
@@ -283,15 +287,45 @@ std::optional<SessionDigest> Endpoint::wait_for_peer(std::chrono::milliseconds t
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   std::unique_lock<std::mutex> lock(m.mu);
   while (!stop.load()) {
-    if (m.peer && m.writer_matched.load() && m.reader_matched.load()) return m.peer;
+    if (m.peer) return m.peer;
     if (m.cv.wait_until(lock, std::min(deadline, std::chrono::steady_clock::now() +
-                                                      std::chrono::milliseconds(100))) ==
+                                                     std::chrono::milliseconds(100))) ==
             std::cv_status::timeout &&
         std::chrono::steady_clock::now() >= deadline) {
       break;
     }
   }
   return std::nullopt;
+}
+
+void Endpoint::flush_session(std::chrono::milliseconds timeout) {
+  Impl& m = *impl_;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  dds::PublicationMatchedStatus st;
+  while (std::chrono::steady_clock::now() < deadline) {
+    m.session_writer->get_publication_matched_status(st);
+    if (st.current_count > 0) break;
+    std::unique_lock<std::mutex> lock(m.mu);
+    m.cv.wait_for(lock, std::chrono::milliseconds(50));
+  }
+  const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(
+      deadline - std::chrono::steady_clock::now());
+  if (left.count() > 0) {
+    m.session_writer->wait_for_acknowledgments(
+        eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(left.count() / 1000000000),
+                                       static_cast<std::uint32_t>(left.count() % 1000000000)));
+  }
+}
+
+bool Endpoint::wait_matched(std::chrono::milliseconds timeout, const std::atomic<bool>& stop) {
+  Impl& m = *impl_;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  std::unique_lock<std::mutex> lock(m.mu);
+  while (!stop.load() && std::chrono::steady_clock::now() < deadline) {
+    if (m.writer_matched.load() && m.reader_matched.load()) return true;
+    m.cv.wait_for(lock, std::chrono::milliseconds(100));
+  }
+  return false;
 }
 
 void Endpoint::publish(StateSample& s) {

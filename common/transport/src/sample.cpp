@@ -1,24 +1,31 @@
 // Received-sample checks: finite, right DOF, plausible magnitudes, newer seq, sane timestamps.
-#include <cmath>
-
 #include "teleop/transport/sample.hpp"
+
+#include <cmath>
 
 namespace teleop::transport {
 
 const char* to_string(Reject r) noexcept {
   switch (r) {
-    case Reject::kNone: return "accepted";
-    case Reject::kNotFinite: return "not_finite";
-    case Reject::kWrongDof: return "wrong_dof";
-    case Reject::kMagnitude: return "magnitude";
-    case Reject::kOldSeq: return "old_seq";
-    case Reject::kTime: return "timestamp";
+    case Reject::kNone:
+      return "accepted";
+    case Reject::kNotFinite:
+      return "not_finite";
+    case Reject::kWrongDof:
+      return "wrong_dof";
+    case Reject::kMagnitude:
+      return "magnitude";
+    case Reject::kOldSeq:
+      return "old_seq";
+    case Reject::kTime:
+      return "timestamp";
   }
   return "unknown";
 }
 
 namespace {
-bool within(const std::array<double, kMaxJoints>& v, std::uint32_t dof, double limit, bool& finite) noexcept {
+bool within(const std::array<double, kMaxJoints>& v, std::uint32_t dof, double limit,
+            bool& finite) noexcept {
   for (std::uint32_t k = 0; k < dof; ++k) {
     if (!std::isfinite(v[k])) {
       finite = false;

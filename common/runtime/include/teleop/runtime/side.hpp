@@ -24,7 +24,7 @@ struct SideOptions {
   double wait_timeout_s = 60.0;  ///< for the other side to appear
   double start_delay_s = 1.0;    ///< the master schedules the common start this far ahead
   bool quiet = false;
-  bool try_realtime = true;  ///< SCHED_FIFO and mlockall (a failure is a warning)
+  bool try_realtime = true;                 ///< SCHED_FIFO and mlockall (a failure is a warning)
   const std::atomic<bool>* stop = nullptr;  ///< set by SIGINT/SIGTERM
 };
 

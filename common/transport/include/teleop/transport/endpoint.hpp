@@ -60,10 +60,15 @@ class Endpoint {
   Endpoint(const Endpoint&) = delete;
   Endpoint& operator=(const Endpoint&) = delete;
 
-  /// Waits for the other side's session digest (and for the state topic to match both ways).
-  /// Empty on timeout or when `stop` becomes true.
+  /// Waits for the other side's session digest (the newest one it published). Empty on timeout
+  /// or when `stop` becomes true.
   std::optional<SessionDigest> wait_for_peer(std::chrono::milliseconds timeout,
                                              const std::atomic<bool>& stop);
+  /// Waits until the state writer and reader are matched with the other side's, both ways.
+  bool wait_matched(std::chrono::milliseconds timeout, const std::atomic<bool>& stop);
+  /// Waits (bounded) until the other side has acknowledged this side's digest, so that it learns
+  /// why this side leaves (a refused mismatch).
+  void flush_session(std::chrono::milliseconds timeout);
   /// Re-publishes this side's digest (e.g. with the agreed start time).
   void update_session(const SessionDigest& mine);
 

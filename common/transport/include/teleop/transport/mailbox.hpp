@@ -30,9 +30,9 @@ class Mailbox {
  private:
   static constexpr std::uint32_t kFresh = 4, kIndex = 3;
   T buf_[3]{};
-  std::uint32_t back_ = 0;                 // writer's
-  std::uint32_t front_ = 1;                // reader's
-  std::atomic<std::uint32_t> middle_{2};   // shared: index | kFresh
+  std::uint32_t back_ = 0;                // writer's
+  std::uint32_t front_ = 1;               // reader's
+  std::atomic<std::uint32_t> middle_{2};  // shared: index | kFresh
 };
 
 }  // namespace teleop::transport

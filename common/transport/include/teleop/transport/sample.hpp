@@ -18,10 +18,10 @@ struct StateSample {
   std::uint32_t dof = 0;
   std::array<double, kMaxJoints> q{}, dq{}, ddq{}, tau{};
   // Receiver-side stamps (not on the wire):
-  std::int64_t t_recv_ns = 0;       ///< receiver's CLOCK_REALTIME at take()
-  std::uint64_t writer_sn = 0;      ///< RTPS sequence number (joins the shim's ground truth)
-  std::int64_t delay_est_ns = 0;    ///< dT_hat = t_recv - t_send - offset_est
-  std::int64_t offset_est_ns = 0;   ///< the clock-offset estimate used for it
+  std::int64_t t_recv_ns = 0;      ///< receiver's CLOCK_REALTIME at take()
+  std::uint64_t writer_sn = 0;     ///< RTPS sequence number (joins the shim's ground truth)
+  std::int64_t delay_est_ns = 0;   ///< dT_hat = t_recv - t_send - offset_est
+  std::int64_t offset_est_ns = 0;  ///< the clock-offset estimate used for it
 };
 
 /// Why a received sample was rejected.
@@ -32,7 +32,7 @@ const char* to_string(Reject r) noexcept;
 /// Limits of a plausible sample.
 struct SampleLimits {
   std::uint32_t dof = 2;
-  double max_abs_q_rad = 1e3;       ///< an arm that wound up a thousand radians is garbage
+  double max_abs_q_rad = 1e3;  ///< an arm that wound up a thousand radians is garbage
   double max_abs_dq_rad_s = 1e4;
   double max_abs_ddq_rad_s2 = 1e6;
   double max_abs_tau_nm = 1e6;

@@ -1,0 +1,223 @@
+#!/usr/bin/env bash
+# Two "hosts" on one machine (DESIGN.md section 11): two network namespaces joined by a veth pair,
+# each with its own address in a private /24, teleop-slave in one and teleop-master in the other,
+# talking Fast DDS over UDPv4 (unicast discovery through --peer; no multicast needed). Used by the
+# system test tests/system/netns_pair_test.sh; the docker-compose services run the same entry
+# points with the same arguments.
+#
+#   deploy/netns/run-pair.sh BUILD_DIR OUT_DIR [ARGS for both sides, e.g. --duration 20]
+#
+# Writes OUT_DIR/master/ and OUT_DIR/slave/ (recording.pb, metrics.json, side.json,
+# packets_in.csv) and each side's stderr into OUT_DIR/master.log and OUT_DIR/slave.log; then
+# `teleop-report OUT_DIR --out REPORT_DIR` merges them.
+#
+# Environment: SCENARIO (default deploy/scenarios/case1_free_motion.pbtxt), RUN_PAIR_TIMEOUT
+# (seconds before both sides are stopped, default 600). --scenario or --domain among ARGS replace
+# the script's defaults.
+#
+# Exit: 0 when both sides exited 0, else the failing side's code (the first to fail); 2 on bad
+# usage; 77 (skip) when not root or when `ip netns` does not work here. Whatever happens, the
+# namespaces and the processes started in them are removed on exit.
+set -euo pipefail
+
+me=run-pair
+usage() {
+  echo "usage: $0 BUILD_DIR OUT_DIR [args passed to both sides, e.g. --duration 20]" >&2
+}
+if [ $# -lt 2 ]; then usage; exit 2; fi
+case $1 in -h|--help) usage; exit 0 ;; esac
+build=$1
+out=$2
+shift 2
+extra=("$@")
+
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+master_bin=$build/master/teleop-master
+slave_bin=$build/slave/teleop-slave
+for b in "$master_bin" "$slave_bin"; do
+  if [ ! -x "$b" ]; then
+    echo "$me: $b: not found or not executable (build first: cmake --build $build)" >&2
+    exit 2
+  fi
+done
+master_bin=$(cd "$(dirname "$master_bin")" && pwd)/teleop-master
+slave_bin=$(cd "$(dirname "$slave_bin")" && pwd)/teleop-slave
+
+# Defaults that ARGS may replace (CLI11 refuses a single-valued option given twice).
+have_scenario=0
+have_domain=0
+for a in "${extra[@]}"; do
+  case $a in
+    --scenario|--scenario=*) have_scenario=1 ;;
+    --domain|--domain=*) have_domain=1 ;;
+  esac
+done
+defaults=()
+if [ $have_scenario -eq 0 ]; then
+  scenario=${SCENARIO:-$repo/deploy/scenarios/case1_free_motion.pbtxt}
+  if [ ! -r "$scenario" ]; then echo "$me: scenario $scenario: not readable" >&2; exit 2; fi
+  defaults+=(--scenario "$scenario")
+fi
+if [ $have_domain -eq 0 ]; then defaults+=(--domain $(( ($$ % 100) + 100 ))); fi
+limit=${RUN_PAIR_TIMEOUT:-600}
+case $limit in ''|*[!0-9]*) echo "$me: RUN_PAIR_TIMEOUT=$limit: expected whole seconds" >&2; exit 2 ;; esac
+
+# Refuse politely where namespaces cannot be made.
+if [ "$(id -u)" -ne 0 ]; then
+  echo "$me: skipped: creating network namespaces needs root (running as uid $(id -u))" >&2
+  exit 77
+fi
+if ! command -v ip >/dev/null 2>&1; then
+  echo "$me: skipped: the 'ip' command (iproute2) is not installed" >&2
+  exit 77
+fi
+
+ns_m=tm-$$
+ns_s=ts-$$
+veth_m=vm-$$
+veth_s=vs-$$
+subnet=10.77.$(( (RANDOM % 200) + 20 ))
+ip_m=$subnet.1
+ip_s=$subnet.2
+pid_m=
+pid_s=
+sleeper=
+made_m=0
+made_s=0
+
+# shellcheck disable=SC2317  # invoked by the EXIT trap
+cleanup() {
+  local rc=$?
+  trap - EXIT INT TERM
+  local p
+  for p in $pid_m $pid_s; do kill -TERM "$p" 2>/dev/null || true; done
+  for p in $pid_m $pid_s; do
+    for _ in $(seq 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$p" 2>/dev/null || true
+    wait "$p" 2>/dev/null || true
+  done
+  if [ -n "$sleeper" ]; then kill "$sleeper" 2>/dev/null || true; wait "$sleeper" 2>/dev/null || true; fi
+  local ns namespaces=()
+  if [ "$made_m" -eq 1 ]; then namespaces+=("$ns_m"); fi
+  if [ "$made_s" -eq 1 ]; then namespaces+=("$ns_s"); fi
+  for ns in "${namespaces[@]}"; do
+    # Anything still running inside our own namespace was started by this script.
+    for p in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$p" 2>/dev/null || true; done
+    ip netns del "$ns" 2>/dev/null || echo "$me: warning: could not delete namespace $ns" >&2
+  done
+  exit "$rc"
+}
+trap cleanup EXIT
+trap 'echo "$me: interrupted, stopping both sides" >&2; exit 130' INT
+trap 'echo "$me: terminated, stopping both sides" >&2; exit 143' TERM
+
+if ! err=$(ip netns add "$ns_m" 2>&1); then
+  echo "$me: skipped: 'ip netns' does not work here: $err" >&2
+  exit 77
+fi
+made_m=1
+if ! err=$(ip netns add "$ns_s" 2>&1); then
+  echo "$me: skipped: 'ip netns' does not work here: $err" >&2
+  exit 77
+fi
+made_s=1
+
+# The veth ends are created directly inside the namespaces: nothing appears in the host's one.
+ip link add "$veth_m" netns "$ns_m" type veth peer name "$veth_s" netns "$ns_s"
+ip -n "$ns_m" link set lo up
+ip -n "$ns_s" link set lo up
+ip -n "$ns_m" addr add "$ip_m/24" dev "$veth_m"
+ip -n "$ns_s" addr add "$ip_s/24" dev "$veth_s"
+ip -n "$ns_m" link set "$veth_m" up
+ip -n "$ns_s" link set "$veth_s" up
+# The veth pair's carrier comes up asynchronously; wait (bounded) until the peer answers.
+reachable=0
+if command -v ping >/dev/null 2>&1; then
+  for _ in $(seq 20); do
+    if ip netns exec "$ns_m" ping -c 1 -W 1 "$ip_s" >/dev/null 2>&1; then reachable=1; break; fi
+    sleep 0.2
+  done
+else
+  sleep 1  # no ping here; discovery retries anyway
+  reachable=1
+fi
+if [ $reachable -eq 0 ]; then
+  echo "$me: $ns_m ($ip_m) cannot reach $ns_s ($ip_s) across the veth pair" >&2
+  exit 1
+fi
+
+mkdir -p "$out"
+out=$(cd "$out" && pwd)
+echo "$me: master in netns $ns_m ($ip_m), slave in netns $ns_s ($ip_s), veth $veth_m<->$veth_s"
+echo "$me: logs $out/master.log, $out/slave.log; outputs $out/master, $out/slave"
+
+ip netns exec "$ns_s" "$slave_bin" "${defaults[@]}" --peer "$ip_m" --interface "$ip_s" \
+  --out "$out/slave" "${extra[@]}" >"$out/slave.log" 2>&1 &
+pid_s=$!
+ip netns exec "$ns_m" "$master_bin" "${defaults[@]}" --peer "$ip_s" --interface "$ip_m" \
+  --out "$out/master" "${extra[@]}" >"$out/master.log" 2>&1 &
+pid_m=$!
+sleep "$limit" &
+sleeper=$!
+
+rc_m=
+rc_s=
+first_fail=
+timed_out=0
+while [ -z "$rc_m" ] || [ -z "$rc_s" ]; do
+  waitset=("$sleeper")
+  [ -z "$rc_m" ] && waitset+=("$pid_m")
+  [ -z "$rc_s" ] && waitset+=("$pid_s")
+  rc=0
+  done_pid=
+  wait -n -p done_pid "${waitset[@]}" || rc=$?
+  if [ "$done_pid" = "$sleeper" ]; then
+    sleeper=
+    timed_out=1
+    echo "$me: timeout after ${limit}s: stopping the sides still running" >&2
+    if [ -z "$rc_m" ]; then kill -TERM "$pid_m" 2>/dev/null || true; fi
+    if [ -z "$rc_s" ]; then kill -TERM "$pid_s" 2>/dev/null || true; fi
+    # Give them a moment to close their recordings, then the EXIT trap does the rest.
+    for _ in $(seq 50); do
+      { [ -n "$rc_m" ] || ! kill -0 "$pid_m" 2>/dev/null; } &&
+        { [ -n "$rc_s" ] || ! kill -0 "$pid_s" 2>/dev/null; } && break
+      sleep 0.1
+    done
+    break
+  elif [ "$done_pid" = "$pid_m" ]; then
+    rc_m=$rc; pid_m=
+    echo "$me: master exited $rc_m"
+    if [ "$rc_m" -ne 0 ] && [ -z "$first_fail" ]; then first_fail=master; fi
+  elif [ "$done_pid" = "$pid_s" ]; then
+    rc_s=$rc; pid_s=
+    echo "$me: slave exited $rc_s"
+    if [ "$rc_s" -ne 0 ] && [ -z "$first_fail" ]; then first_fail=slave; fi
+  else
+    echo "$me: internal error: wait returned $rc for '$done_pid'" >&2
+    exit 1
+  fi
+  # One side failed: the other would only wait for it, so stop it (cleanly, SIGTERM).
+  if [ -n "$first_fail" ]; then
+    [ -n "$pid_m" ] && { echo "$me: stopping the master" >&2; kill -TERM "$pid_m" 2>/dev/null || true; }
+    [ -n "$pid_s" ] && { echo "$me: stopping the slave" >&2; kill -TERM "$pid_s" 2>/dev/null || true; }
+  fi
+done
+
+for side in master slave; do
+  if [ -s "$out/$side.log" ]; then
+    echo "$me: $side: $(tail -n 1 "$out/$side.log")"
+  fi
+done
+if [ $timed_out -eq 1 ]; then
+  echo "$me: FAILED: the run did not finish within ${limit}s (RUN_PAIR_TIMEOUT)" >&2
+  exit 1
+fi
+if [ -n "$first_fail" ]; then
+  if [ "$first_fail" = master ]; then code=$rc_m; else code=$rc_s; fi
+  echo "$me: FAILED: the $first_fail exited $code; the end of its log ($out/$first_fail.log):" >&2
+  tail -n 15 "$out/$first_fail.log" >&2 || true
+  exit "$code"
+fi
+echo "$me: both sides exited 0"
+exit 0
