@@ -21,8 +21,9 @@ teleop_add_gtest(test_control LABEL unit
   SOURCES control/test_aftc.cpp control/test_ftc.cpp control/test_bounds.cpp
   LIBS teleop::control Boost::headers)
 teleop_add_gtest(test_no_alloc LABEL unit
-  SOURCES control/test_no_alloc.cpp
-  LIBS teleop::control teleop::dynamics teleop::sim teleop::netem_models teleop::alloc_counter)
+  SOURCES control/test_no_alloc.cpp control/test_side_loop_no_alloc.cpp
+  LIBS teleop::control teleop::dynamics teleop::sim teleop::netem_models teleop::runtime
+       teleop::alloc_counter)
 teleop_add_gtest(test_netem_models LABEL unit
   SOURCES netem/test_delay_model.cpp
   LIBS teleop::netem_models)
