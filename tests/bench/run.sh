@@ -8,3 +8,4 @@ echo "== control path (Google Benchmark, median of 5) =="
 echo
 echo "== netem shim on real Fast DDS traffic =="
 "$build/tests/bench/bench_shim" "${SHIM_SAMPLES:-10000}"
+echo; echo "== master and slave processes =="; bash tests/bench/bench_pair.sh "$build"

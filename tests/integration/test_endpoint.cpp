@@ -1,21 +1,20 @@
 // Hostile and broken samples from a separate participant never reach the controller: the
 // slave's endpoint drops and counts them (NaN, infinity, wrong DOF, absurd magnitude, an old
 // seq, a timestamp from the far future), and only the valid ones land in its mailbox.
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
-#include <limits>
-#include <thread>
-
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
-#include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <limits>
+#include <thread>
 
 #include "teleop/transport/endpoint.hpp"
 #include "teleopPubSubTypes.h"
@@ -58,15 +57,18 @@ TEST(Endpoint, BadSamplesAreDroppedCountedAndNeverDelivered) {
   udp->interfaceWhiteList.push_back("127.0.0.1");
   pq.transport().use_builtin_transports = false;
   pq.transport().user_transports.push_back(udp);
-  dds::DomainParticipant* p = dds::DomainParticipantFactory::get_instance()->create_participant(domain, pq);
+  dds::DomainParticipant* p =
+      dds::DomainParticipantFactory::get_instance()->create_participant(domain, pq);
   ASSERT_NE(p, nullptr);
   dds::TypeSupport type(new JointStatePubSubType());
   type.register_type(p);
-  dds::Topic* topic = p->create_topic("teleop_master_state", "teleop::JointState", dds::TOPIC_QOS_DEFAULT);
+  dds::Topic* topic =
+      p->create_topic("teleop_master_state", "teleop::JointState", dds::TOPIC_QOS_DEFAULT);
   dds::DataWriterQos wq = dds::DATAWRITER_QOS_DEFAULT;
   wq.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
   wq.data_sharing().off();
-  dds::DataWriter* w = p->create_publisher(dds::PUBLISHER_QOS_DEFAULT)->create_datawriter(topic, wq);
+  dds::DataWriter* w =
+      p->create_publisher(dds::PUBLISHER_QOS_DEFAULT)->create_datawriter(topic, wq);
   ASSERT_NE(w, nullptr);
   // Explicit wait for the match (the endpoint's reader shows up in the writer's status).
   dds::PublicationMatchedStatus st;

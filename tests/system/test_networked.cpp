@@ -46,9 +46,10 @@ CommandResult run_pair(const std::string& name, int dom, const std::string& mast
   fs::create_directories(dir);
   const std::string common = " --scenario " + scenario + " --domain " + std::to_string(dom) +
                              " --peer 127.0.0.1 --interface 127.0.0.1 --quiet --wait-timeout 30";
-  const std::string cmd = std::string(TELEOP_SLAVE_BIN) + common + " --out " + (dir / "slave").string() + " " +
-                          slave_args + " & s=$!; " + TELEOP_MASTER_BIN + common + " --out " +
-                          (dir / "master").string() + " " + master_args + "; m=$?; wait $s; e=$?; " +
+  const std::string cmd = std::string(TELEOP_SLAVE_BIN) + common + " --out " +
+                          (dir / "slave").string() + " " + slave_args + " & s=$!; " +
+                          TELEOP_MASTER_BIN + common + " --out " + (dir / "master").string() + " " +
+                          master_args + "; m=$?; wait $s; e=$?; " +
                           "echo exit-codes $m $e; [ $m -eq 0 ] && [ $e -eq 0 ]";
   return run(cmd);
 }
@@ -78,34 +79,44 @@ TEST(Networked, Case1OnLoopbackThroughTheShim) {
     EXPECT_GT(s["samples_received"].num(), 5000) << side;
     EXPECT_EQ(s["steps"].num(), 20000) << side;
   }
-  std::printf("networked case 1: rms_error_late %.4f rad, delay_est_error p99 %.3f ms, deadline misses %.5f\n",
-              m["rms_error_late_rad"].num(), m["delay_est_error_ms"]["p99"].num(),
-              m["deadline_miss_ratio"].num());
+  std::printf(
+      "networked case 1: rms_error_late %.4f rad, delay_est_error p99 %.3f ms, deadline misses "
+      "%.5f\n",
+      m["rms_error_late_rad"].num(), m["delay_est_error_ms"]["p99"].num(),
+      m["deadline_miss_ratio"].num());
 }
 
 TEST(Networked, ClockOffsetEstimatedAndAssumedSynchronizedIsBiased) {
   // The slave's clock runs 250 ms ahead. In `estimate` mode both sides estimate the offset from
   // the echo fields; in `assume_synchronized` the same offset shows up as a biased dT.
-  const CommandResult r = run_pair("offset-estimate", domain(1), "--duration 20 --clock-mode estimate",
-                                   "--duration 20 --clock-mode estimate --inject-clock-offset-ms 250");
+  const CommandResult r =
+      run_pair("offset-estimate", domain(1), "--duration 20 --clock-mode estimate",
+               "--duration 20 --clock-mode estimate --inject-clock-offset-ms 250");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const Json s = side_json("offset-estimate", "slave"), m = side_json("offset-estimate", "master");
   // Offsets are remote minus local: the slave sees the master 250 ms behind, the master sees the
   // slave 250 ms ahead. The error is at most half the round trip of the exchange it picked
   // (that exchange's path asymmetry, which no timestamp scheme can observe) plus 2 ms.
-  const double bound_s = s["clock_offset_bound_ms"].num() + 2.0, bound_m = m["clock_offset_bound_ms"].num() + 2.0;
+  const double bound_s = s["clock_offset_bound_ms"].num() + 2.0,
+               bound_m = m["clock_offset_bound_ms"].num() + 2.0;
   EXPECT_NEAR(s["clock_offset_est_ms"].num(), -250.0, bound_s);
   EXPECT_NEAR(m["clock_offset_est_ms"].num(), 250.0, bound_m);
-  std::printf("offset estimate: slave %.2f ms (true -250, bound %.1f), master %.2f ms (true +250, bound %.1f)\n",
-              s["clock_offset_est_ms"].num(), bound_s, m["clock_offset_est_ms"].num(), bound_m);
+  std::printf(
+      "offset estimate: slave %.2f ms (true -250, bound %.1f), master %.2f ms (true +250, bound "
+      "%.1f)\n",
+      s["clock_offset_est_ms"].num(), bound_s, m["clock_offset_est_ms"].num(), bound_m);
 
   const CommandResult b = run_pair("offset-assumed", domain(4), "--duration 5",
                                    "--duration 5 --inject-clock-offset-ms 250");
   ASSERT_EQ(b.exit_code, 0) << b.output;
   const fs::path rep = kOut / "offset-assumed-report";
-  ASSERT_EQ(run(std::string(TELEOP_REPORT_BIN) + " " + (kOut / "offset-assumed").string() + " --out " + rep.string()).exit_code, 0);
+  ASSERT_EQ(run(std::string(TELEOP_REPORT_BIN) + " " + (kOut / "offset-assumed").string() +
+                " --out " + rep.string())
+                .exit_code,
+            0);
   const Json mb = teleop::json::read_json_file((rep / "aftc-networked" / "metrics.json").string());
-  EXPECT_NEAR(mb["delay_est_error_ms"]["p50"].num(), 250.0, 5.0);  // every estimate off by the offset
+  EXPECT_NEAR(mb["delay_est_error_ms"]["p50"].num(), 250.0,
+              5.0);  // every estimate off by the offset
 }
 
 TEST(Networked, MismatchedScenariosRefuseEachOther) {
@@ -120,18 +131,20 @@ TEST(Networked, MismatchedScenariosRefuseEachOther) {
   const fs::path dir = kOut / "mismatch";
   const std::string common = " --domain " + std::to_string(domain(2)) +
                              " --peer 127.0.0.1 --interface 127.0.0.1 --quiet --wait-timeout 20";
-  const CommandResult r = run(std::string(TELEOP_SLAVE_BIN) + " --scenario " + other_path.string() + common +
-                              " --out " + (dir / "slave").string() + " & s=$!; " + TELEOP_MASTER_BIN +
-                              " --scenario " + kCase1 + common + " --out " + (dir / "master").string() +
-                              "; m=$?; wait $s; e=$?; echo codes $m $e");
+  const CommandResult r = run(
+      std::string(TELEOP_SLAVE_BIN) + " --scenario " + other_path.string() + common + " --out " +
+      (dir / "slave").string() + " & s=$!; " + TELEOP_MASTER_BIN + " --scenario " + kCase1 +
+      common + " --out " + (dir / "master").string() + "; m=$?; wait $s; e=$?; echo codes $m $e");
   EXPECT_NE(r.output.find("codes 2 2"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("refusing the"), std::string::npos) << r.output;
 }
 
 TEST(Networked, BadCommandLineExitsTwo) {
-  CommandResult r = run(std::string(TELEOP_MASTER_BIN) + " --scenario " + kCase1 + " --peer not-an-ip");
+  CommandResult r =
+      run(std::string(TELEOP_MASTER_BIN) + " --scenario " + kCase1 + " --peer not-an-ip");
   EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("--peer not-an-ip: expected an IPv4 address"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--peer not-an-ip: expected an IPv4 address"), std::string::npos)
+      << r.output;
   r = run(std::string(TELEOP_SLAVE_BIN) + " --scenario /nonexistent.pbtxt");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   r = run(std::string(TELEOP_SLAVE_BIN) + " --scenario " + kCase1 + " --domain 999");
@@ -139,9 +152,10 @@ TEST(Networked, BadCommandLineExitsTwo) {
 }
 
 TEST(Networked, PeerNeverComingIsAClearFailure) {
-  const CommandResult r = run(std::string(TELEOP_MASTER_BIN) + " --scenario " + kCase1 + " --domain " +
-                              std::to_string(domain(3)) + " --peer 127.0.0.1 --interface 127.0.0.1 " +
-                              "--wait-timeout 2 --out " + (kOut / "alone").string());
+  const CommandResult r =
+      run(std::string(TELEOP_MASTER_BIN) + " --scenario " + kCase1 + " --domain " +
+          std::to_string(domain(3)) + " --peer 127.0.0.1 --interface 127.0.0.1 " +
+          "--wait-timeout 2 --out " + (kOut / "alone").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("the slave did not appear within 2 s"), std::string::npos) << r.output;
 }

@@ -6,7 +6,9 @@
 #include <semaphore.h>
 #include <sys/mman.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -52,6 +54,17 @@ std::string num(double v) {
   char b[64];
   std::snprintf(b, sizeof b, "%.10g", std::isfinite(v) ? v : 0.0);
   return b;
+}
+
+long resident_kb() {
+  std::ifstream statm("/proc/self/statm");
+  long pages = 0, resident = 0;
+  statm >> pages >> resident;
+  return resident * (sysconf(_SC_PAGESIZE) / 1024);
+}
+
+double tv_s(const timeval& t) {
+  return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec);
 }
 
 // What the control thread shares with the status line (relaxed atomics only).
@@ -233,7 +246,8 @@ int run_dof(const SideOptions& o) {
   // Recorder: steps into the recording (flushed every 100 ms), the shim's ground truth joined in.
   std::vector<netem::GroundTruth> truth;
   truth.reserve(static_cast<size_t>(steps) + 1024);
-  std::vector<double> est_err_ms, true_ms, lateness_us;
+  std::vector<double> est_err_ms, true_ms, est_ms, lateness_us;
+  const long rss_start_kb = resident_kb();
   est_err_ms.reserve(static_cast<size_t>(steps));
   lateness_us.reserve(static_cast<size_t>(steps));
   sim::MetricsAccumulator metrics(
@@ -296,6 +310,7 @@ int run_dof(const SideOptions& o) {
         writer.write(rec);
         metrics.add(rec);
         lateness_us.push_back(static_cast<double>(l.lateness_ns) * 1e-3);
+        if (l.new_remote) est_ms.push_back(dt_est * 1e3);
         if (l.new_remote && std::isfinite(dt_true)) {
           est_err_ms.push_back(std::abs(dt_est - dt_true) * 1e3);
           true_ms.push_back(dt_true * 1e3);
@@ -372,6 +387,8 @@ int run_dof(const SideOptions& o) {
   const netem::ShimStats ss = ep.shim().stats();
   std::uint64_t misses = live.misses.load();
   const double steps_run = static_cast<double>(live.k.load() + 1);
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
   std::ofstream side((fs::path(o.out_dir) / "side.json").string());
   side << "{\n  \"side\": \"" << name << "\",\n"
        << "  \"steps\": " << static_cast<long long>(steps_run) << ",\n"
@@ -383,6 +400,8 @@ int run_dof(const SideOptions& o) {
        << "  \"delay_in_ms\": {\"p50\": " << num(pct(true_ms, 0.5))
        << ", \"p99\": " << num(pct(true_ms, 0.99)) << ", \"max\": " << num(pct(true_ms, 1.0))
        << "},\n"
+       << "  \"delay_est_ms\": {\"p50\": " << num(pct(est_ms, 0.5))
+       << ", \"p99\": " << num(pct(est_ms, 0.99)) << "},\n"
        << "  \"delay_est_error_ms\": {\"p50\": " << num(pct(est_err_ms, 0.5))
        << ", \"p99\": " << num(pct(est_err_ms, 0.99)) << "},\n"
        << "  \"loss_in\": "
@@ -411,6 +430,10 @@ int run_dof(const SideOptions& o) {
        << "  \"shim\": {\"datagrams\": " << ss.user_datagrams << ", \"dropped\": " << ss.dropped
        << ", \"duplicated\": " << ss.duplicated << ", \"released_late\": " << ss.released_late
        << ", \"queue_high_water\": " << ss.queue_high_water << "},\n"
+       << "  \"cpu_user_s\": " << num(tv_s(ru.ru_utime)) << ",\n"
+       << "  \"cpu_system_s\": " << num(tv_s(ru.ru_stime)) << ",\n"
+       << "  \"resident_kb\": {\"start\": " << rss_start_kb << ", \"end\": " << resident_kb()
+       << ", \"max\": " << ru.ru_maxrss << "},\n"
        << "  \"log_dropped\": " << log_dropped << "\n}\n";
   if (!o.quiet) {
     std::fprintf(stderr,

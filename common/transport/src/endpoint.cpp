@@ -14,6 +14,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TopicDescription.hpp>
 #include <mutex>
 #include <stdexcept>
 
@@ -123,8 +124,14 @@ struct Endpoint::Impl : dds::DataReaderListener {
     }
   }
 
+  // Readers are told apart by topic: a callback may come before create_datareader returned (and
+  // so before state_reader / session_reader are assigned).
+  static bool is_session(dds::DataReader* reader) {
+    return reader->get_topicdescription()->get_name() == kSessionTopic;
+  }
+
   void on_data_available(dds::DataReader* reader) override {
-    if (reader == session_reader) {
+    if (is_session(reader)) {
       teleop::SessionInfo s;
       dds::SampleInfo info;
       while (reader->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
@@ -181,7 +188,7 @@ struct Endpoint::Impl : dds::DataReaderListener {
 
   void on_subscription_matched(dds::DataReader* reader,
                                const dds::SubscriptionMatchedStatus& st) override {
-    if (reader != state_reader) return;
+    if (is_session(reader)) return;
     reader_matched.store(st.current_count > 0);
     std::lock_guard<std::mutex> lock(mu);
     cv.notify_all();

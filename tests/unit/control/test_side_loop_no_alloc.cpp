@@ -13,7 +13,8 @@ namespace {
 
 template <int N>
 void step_allocates_nothing(const char* file, bool master) {
-  const config::Scenario sc = config::load_scenario(std::string(TELEOP_SOURCE_DIR "/deploy/scenarios/") + file);
+  const config::Scenario sc =
+      config::load_scenario(std::string(TELEOP_SOURCE_DIR "/deploy/scenarios/") + file);
   SideLoop<N> loop;
   loop.configure(sc, master);
   transport::Mailbox<transport::StateSample> inbox;
