@@ -101,10 +101,21 @@ TEST(Networked, ClockOffsetEstimatedAndAssumedSynchronizedIsBiased) {
                bound_m = m["clock_offset_bound_ms"].num() + 2.0;
   EXPECT_NEAR(s["clock_offset_est_ms"].num(), -250.0, bound_s);
   EXPECT_NEAR(m["clock_offset_est_ms"].num(), 250.0, bound_m);
+  // The path asymmetry of this run, from the shims' ground truth (median forward minus median
+  // backward one-way delay), for the report: the estimate's error is compared with half of it.
+  const fs::path er = kOut / "offset-estimate-report";
+  ASSERT_EQ(run(std::string(TELEOP_REPORT_BIN) + " " + (kOut / "offset-estimate").string() +
+                " --out " + er.string())
+                .exit_code,
+            0);
+  const Json em = teleop::json::read_json_file((er / "aftc-networked" / "metrics.json").string());
+  const double asym = em["delay_fwd_ms"]["p50"].num() - em["delay_bwd_ms"]["p50"].num();
   std::printf(
-      "offset estimate: slave %.2f ms (true -250, bound %.1f), master %.2f ms (true +250, bound "
-      "%.1f)\n",
-      s["clock_offset_est_ms"].num(), bound_s, m["clock_offset_est_ms"].num(), bound_m);
+      "offset estimate: slave %.2f ms (true -250, error %.1f, bound %.1f), master %.2f ms (true "
+      "+250, error %.1f, bound %.1f); median path asymmetry %.1f ms, half of it + 2 ms = %.1f ms\n",
+      s["clock_offset_est_ms"].num(), std::abs(s["clock_offset_est_ms"].num() + 250.0), bound_s,
+      m["clock_offset_est_ms"].num(), std::abs(m["clock_offset_est_ms"].num() - 250.0), bound_m,
+      asym, std::abs(asym) / 2 + 2);
 
   const CommandResult b = run_pair("offset-assumed", domain(4), "--duration 5",
                                    "--duration 5 --inject-clock-offset-ms 250");
