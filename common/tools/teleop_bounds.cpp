@@ -6,17 +6,14 @@
 #include "teleop/config/scenario.hpp"
 #include "teleop/control/bounds.hpp"
 #include "teleop/dynamics/planar_arm.hpp"
+#include "teleop/scenario/build.hpp"
 
 namespace {
 
 template <int N>
 double lambda_max(const teleop::config::ArmConfig& a) {
-  teleop::dynamics::ArmParams<N> p;
-  for (int k = 0; k < N; ++k) {
-    p.mass_kg[k] = a.mass_kg[static_cast<size_t>(k)];
-    p.length_m[k] = a.length_m[static_cast<size_t>(k)];
-  }
-  return teleop::dynamics::max_inertia_eigenvalue(teleop::dynamics::PlanarArm<N>(p));
+  return teleop::dynamics::max_inertia_eigenvalue(
+      teleop::dynamics::PlanarArm<N>(teleop::scenario::arm_params<N>(a)));
 }
 
 double lambda_max(const teleop::config::ArmConfig& a, int dof) {

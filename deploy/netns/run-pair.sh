@@ -8,7 +8,8 @@
 #   deploy/netns/run-pair.sh BUILD_DIR OUT_DIR [ARGS for both sides, e.g. --duration 20]
 #
 # Writes OUT_DIR/master/ and OUT_DIR/slave/ (recording.pb, metrics.json, side.json,
-# packets_in.csv) and each side's stderr into OUT_DIR/master.log and OUT_DIR/slave.log; then
+# packets_in.csv), each side's stderr into OUT_DIR/master.log and OUT_DIR/slave.log, and the
+# namespaces' names, addresses and veth/loopback packet counters into OUT_DIR/netns.txt; then
 # `teleop-report OUT_DIR --out REPORT_DIR` merges them.
 #
 # Environment: SCENARIO (default deploy/scenarios/case1_free_motion.pbtxt), RUN_PAIR_TIMEOUT
@@ -203,6 +204,23 @@ while [ -z "$rc_m" ] || [ -z "$rc_s" ]; do
     [ -n "$pid_s" ] && { echo "$me: stopping the slave" >&2; kill -TERM "$pid_s" 2>/dev/null || true; }
   fi
 done
+
+# What crossed the "wire": the veth and loopback counters of both namespaces, before they go.
+counter() { ip netns exec "$1" cat "/sys/class/net/$2/statistics/$3" 2>/dev/null || echo 0; }
+{
+  echo "master_ns=$ns_m"
+  echo "master_ip=$ip_m"
+  echo "slave_ns=$ns_s"
+  echo "slave_ip=$ip_s"
+  for c in tx_packets rx_packets tx_bytes rx_bytes; do
+    echo "master_veth_$c=$(counter "$ns_m" "$veth_m" "$c")"
+    echo "slave_veth_$c=$(counter "$ns_s" "$veth_s" "$c")"
+    echo "master_lo_$c=$(counter "$ns_m" lo "$c")"
+    echo "slave_lo_$c=$(counter "$ns_s" lo "$c")"
+  done
+} >"$out/netns.txt"
+echo "$me: veth $veth_m (master) sent $(counter "$ns_m" "$veth_m" tx_packets) and received" \
+  "$(counter "$ns_m" "$veth_m" rx_packets) packets; counters in $out/netns.txt"
 
 for side in master slave; do
   if [ -s "$out/$side.log" ]; then

@@ -36,14 +36,12 @@ teleop_add_gtest(test_sim LABEL unit
 teleop_add_gtest(test_report LABEL unit
   SOURCES report/test_report.cpp
   LIBS teleop::report)
-# test_link replaces operator new itself: its own binary.
 teleop_add_gtest(test_link LABEL unit
   SOURCES netem/test_link.cpp
-  LIBS teleop::netem_models)
+  LIBS teleop::netem_models teleop::alloc_counter)
 teleop_add_gtest(test_rtps_inspect LABEL unit
   SOURCES netem/test_rtps_inspect.cpp
   LIBS teleop::netem)
-# test_clock_sync replaces operator new itself: its own binary.
 teleop_add_gtest(test_clock_sync LABEL unit
   SOURCES transport/test_clock_sync.cpp
-  LIBS teleop::transport)
+  LIBS teleop::transport teleop::alloc_counter)

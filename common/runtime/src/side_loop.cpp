@@ -1,33 +1,11 @@
 // The per-step work of one side (see side_loop.hpp).
 #include "teleop/runtime/side_loop.hpp"
 
+#include "teleop/scenario/build.hpp"
+
 namespace teleop::runtime {
-namespace {
-
-template <int N>
-dynamics::ArmParams<N> arm_params(const config::ArmConfig& a) {
-  dynamics::ArmParams<N> p;
-  for (int k = 0; k < N; ++k) {
-    p.mass_kg[k] = a.mass_kg[static_cast<size_t>(k)];
-    p.length_m[k] = a.length_m[static_cast<size_t>(k)];
-  }
-  p.gravity_mps2 = a.gravity_mps2;
-  return p;
-}
-
-template <int N>
-dynamics::Disturbance<N> disturbance(const config::SideConfig& side) {
-  dynamics::Disturbance<N> d;
-  for (size_t k = 0; k < side.disturbance_nm.size() && k < static_cast<size_t>(N); ++k) {
-    d.amplitude_nm[k] = side.disturbance_nm[k].amplitude;
-    d.omega_rad_s[k] = side.disturbance_nm[k].omega_rad_s;
-    d.phase_rad[k] = side.disturbance_nm[k].phase_rad;
-    d.offset_nm[k] = side.disturbance_nm[k].offset;
-  }
-  return d;
-}
-
-}  // namespace
+using scenario::arm_params;
+using scenario::disturbance;
 
 template <int N>
 void SideLoop<N>::configure(const config::Scenario& sc, bool master) {
@@ -41,12 +19,7 @@ void SideLoop<N>::configure(const config::Scenario& sc, bool master) {
           ? dynamics::Integrator::kSemiImplicitEuler
           : dynamics::Integrator::kRk4;
   plant_ = dynamics::Plant<N>(arm_params<N>(own.plant), disturbance<N>(own), integ);
-  Vec<N> q0, dq0;
-  for (int k = 0; k < N; ++k) {
-    q0(k) = own.q0_rad[static_cast<size_t>(k)];
-    dq0(k) = own.dq0_rad_s[static_cast<size_t>(k)];
-  }
-  plant_.set_state(q0, dq0);
+  plant_.set_state(scenario::to_vec<N>(own.q0_rad), scenario::to_vec<N>(own.dq0_rad_s));
   op_ = scenario::Operator<N>(sc.op);
   env_ = scenario::Environment<N>(sc.environment);
   remote_ = transport::StateSample{};

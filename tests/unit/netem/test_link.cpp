@@ -11,48 +11,10 @@
 #include <string>
 #include <vector>
 
+#include "alloc_counter.hpp"
 #include "teleop/netem/link.hpp"
 
-// --- a counting global operator new (this test binary only) ------------------------------------
-
-namespace {
-thread_local std::size_t g_allocations = 0;
-
-void* counted(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-
-void* counted_aligned(std::size_t size, std::align_val_t align) {
-  ++g_allocations;
-  const std::size_t a = static_cast<std::size_t>(align);
-  const std::size_t rounded = (size + a - 1) / a * a;
-  if (void* p = std::aligned_alloc(a, rounded == 0 ? a : rounded)) return p;
-  throw std::bad_alloc();
-}
-}  // namespace
-
-void* operator new(std::size_t size) { return counted(size); }
-void* operator new[](std::size_t size) { return counted(size); }
-void* operator new(std::size_t size, std::align_val_t a) { return counted_aligned(size, a); }
-void* operator new[](std::size_t size, std::align_val_t a) { return counted_aligned(size, a); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  ++g_allocations;
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  ++g_allocations;
-  return std::malloc(size == 0 ? 1 : size);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+// Allocations are counted by tests/support/alloc_counter.cpp (linked into this binary).
 
 namespace teleop::netem {
 namespace {
@@ -760,7 +722,7 @@ TEST(LinkRealTime, DecideAllocatesNothing) {
   for (const LinkConfig& c : configs) {
     Link link(c);
     Decision d;
-    const std::size_t before = g_allocations;
+    const std::size_t before = teleop::testing::allocation_count();
     for (std::uint64_t i = 0; i < 20000; ++i) {
       const double t = static_cast<double>(i) / 1000.0;
       link.decide(i, t, d);
@@ -770,13 +732,13 @@ TEST(LinkRealTime, DecideAllocatesNothing) {
     link.regime_at(1.0);  // an earlier time replays the schedule, still without allocating
     link.reset();
     link.decide(0, 0.0, d);
-    const std::size_t allocations = g_allocations - before;
+    const std::size_t allocations = teleop::testing::allocation_count() - before;
     EXPECT_EQ(allocations, 0u);
   }
   // The counter works: a vector allocates.
-  const std::size_t before = g_allocations;
+  const std::size_t before = teleop::testing::allocation_count();
   std::vector<int> v(10);
-  EXPECT_GT(g_allocations - before, 0u);
+  EXPECT_GT(teleop::testing::allocation_count() - before, 0u);
 }
 
 }  // namespace

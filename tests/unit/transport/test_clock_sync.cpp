@@ -18,48 +18,10 @@
 #include <unordered_map>
 #include <vector>
 
+#include "alloc_counter.hpp"
 #include "teleop/transport/clock_sync.hpp"
 
-// --- a counting global operator new (this test binary only) ------------------------------------
-
-namespace {
-thread_local std::size_t g_allocations = 0;
-
-void* counted(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-
-void* counted_aligned(std::size_t size, std::align_val_t align) {
-  ++g_allocations;
-  const std::size_t a = static_cast<std::size_t>(align);
-  const std::size_t rounded = (size + a - 1) / a * a;
-  if (void* p = std::aligned_alloc(a, rounded == 0 ? a : rounded)) return p;
-  throw std::bad_alloc();
-}
-}  // namespace
-
-void* operator new(std::size_t size) { return counted(size); }
-void* operator new[](std::size_t size) { return counted(size); }
-void* operator new(std::size_t size, std::align_val_t a) { return counted_aligned(size, a); }
-void* operator new[](std::size_t size, std::align_val_t a) { return counted_aligned(size, a); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  ++g_allocations;
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  ++g_allocations;
-  return std::malloc(size == 0 ? 1 : size);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+// Allocations are counted by tests/support/alloc_counter.cpp (linked into this binary).
 
 namespace teleop::transport {
 namespace {
@@ -777,9 +739,9 @@ TEST(ClockSync, PickIsTheSmallestRoundTripOfTheLastWindowSamples) {
 // ------------------------------------------------------------------------------
 
 TEST(CountingAllocator, SeesAnAllocation) {
-  const std::size_t before = g_allocations;
+  const std::size_t before = teleop::testing::allocation_count();
   std::vector<int>* volatile p = new std::vector<int>(10);
-  const std::size_t seen = g_allocations - before;
+  const std::size_t seen = teleop::testing::allocation_count() - before;
   delete p;
   EXPECT_GE(seen, 2u);
 }
@@ -795,7 +757,7 @@ TEST(ClockSync, OnSampleAndQueriesDoNotAllocate) {
   const auto rx = simulate(cfg);
   ClockSync s(estimate_options(64));  // small window: the ring wraps many times
   std::int64_t sink = 0;
-  const std::size_t before = g_allocations;
+  const std::size_t before = teleop::testing::allocation_count();
   for (int pass = 0; pass < 3; ++pass) {
     for (const Rx& r : rx[0]) {
       s.on_sample(r.t1, r.t2, r.t3, r.t4);
@@ -803,7 +765,7 @@ TEST(ClockSync, OnSampleAndQueriesDoNotAllocate) {
     }
     s.reset();
   }
-  const std::size_t allocations = g_allocations - before;
+  const std::size_t allocations = teleop::testing::allocation_count() - before;
   EXPECT_EQ(allocations, 0u);
   // 3 reset() calls and at least one detected step per pass: the step path ran too.
   EXPECT_GE(s.estimate().resets, 6u);

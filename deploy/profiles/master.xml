@@ -1,0 +1,149 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  teleop-master on its own host: the Fast DDS settings the executable applies in code
+  (common/transport, netem), written as a Fast DDS 2.x XML profile for users who configure Fast
+  DDS through XML (README "Two hosts"; DESIGN.md section 11). The two hosts:
+
+    master  172.28.77.2   this file: the interface whitelist
+    slave   172.28.77.3   this file: the initial peer
+
+  These are the addresses of deploy/docker/docker-compose.yml. On real hosts replace them with
+  the hosts' own addresses, here and in slave.xml, the same ones the command lines take: the
+  master's interface is its own address and its peer the slave's, and the other way round.
+
+  - UDPv4 only: the built-in transports (UDPv4 + shared memory) are off, so no sample bypasses
+    the network (the executables chain their netem shim over this same UDPv4 descriptor);
+  - unicast discovery: the other host is the initial peer, no multicast is needed (UDP ports
+    7400 + 250 * domain + {0, 1, 10 + 2p, 11 + 2p} must be open between the hosts);
+  - state topics BEST_EFFORT, KEEP_LAST 1, data sharing off; the session topic RELIABLE,
+    TRANSIENT_LOCAL, so a late joiner still sees the other side's digest.
+
+  Nothing here is a default profile (is_default_profile="false"): the executables set the same
+  in code, with their netem shim chained over UDPv4, and a second, plain UDPv4 transport next to
+  it would let samples skip the shim. Other applications load the profiles by name, e.g. create_participant_with_profile(42, "teleop_master_participant").
+  Fast DDS 2.9 (Debian 12) loads these profiles; they validate against the profiles schema of Fast
+  DDS 2.10 to 2.14 (resources/xsd/fastRTPS_profiles.xsd). The 2.9 schema itself lists <id> in
+  userTransports and no data_writer/data_reader, but the 2.9 parser wants <transport_id> and
+  takes data_writer/data_reader (the names the later schemas use), so they are written that way.
+  The topic names are set by the code that creates the topics, not in these profiles.
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>teleop_udpv4_master</transport_id>
+        <type>UDPv4</type>
+        <!-- Only this host's address on the link to the slave. -->
+        <interfaceWhiteList>
+          <address>172.28.77.2</address>
+        </interfaceWhiteList>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <participant profile_name="teleop_master_participant" is_default_profile="false">
+      <domainId>42</domainId>
+      <rtps>
+        <name>teleop-master</name>
+        <builtin>
+          <avoid_builtin_multicast>true</avoid_builtin_multicast>
+          <!-- The slave host; Fast DDS tries its first participant ports there. -->
+          <initialPeersList>
+            <locator>
+              <udpv4>
+                <address>172.28.77.3</address>
+              </udpv4>
+            </locator>
+          </initialPeersList>
+        </builtin>
+        <userTransports>
+          <transport_id>teleop_udpv4_master</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <!-- Topic teleop_master_state (teleop::JointState): this side's state, 1 kHz. -->
+    <data_writer profile_name="teleop_master_state_writer">
+      <topic>
+        <historyQos>
+          <kind>KEEP_LAST</kind>
+          <depth>1</depth>
+        </historyQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>BEST_EFFORT</kind>
+        </reliability>
+        <durability>
+          <kind>VOLATILE</kind>
+        </durability>
+        <data_sharing>
+          <kind>OFF</kind>
+        </data_sharing>
+      </qos>
+    </data_writer>
+
+    <!-- Topic teleop_slave_state (teleop::JointState): the slave's state, delayed by the link. -->
+    <data_reader profile_name="teleop_slave_state_reader">
+      <topic>
+        <historyQos>
+          <kind>KEEP_LAST</kind>
+          <depth>1</depth>
+        </historyQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>BEST_EFFORT</kind>
+        </reliability>
+        <durability>
+          <kind>VOLATILE</kind>
+        </durability>
+        <data_sharing>
+          <kind>OFF</kind>
+        </data_sharing>
+      </qos>
+    </data_reader>
+
+    <!-- Topic teleop_session (teleop::SessionInfo): each side's digest (DOF, controller,
+         scenario hash) and the common start time. -->
+    <data_writer profile_name="teleop_session_writer">
+      <topic>
+        <historyQos>
+          <kind>KEEP_LAST</kind>
+          <depth>1</depth>
+        </historyQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+        </reliability>
+        <durability>
+          <kind>TRANSIENT_LOCAL</kind>
+        </durability>
+        <data_sharing>
+          <kind>OFF</kind>
+        </data_sharing>
+      </qos>
+    </data_writer>
+
+    <data_reader profile_name="teleop_session_reader">
+      <topic>
+        <historyQos>
+          <kind>KEEP_LAST</kind>
+          <depth>2</depth>
+        </historyQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+        </reliability>
+        <durability>
+          <kind>TRANSIENT_LOCAL</kind>
+        </durability>
+        <data_sharing>
+          <kind>OFF</kind>
+        </data_sharing>
+      </qos>
+    </data_reader>
+  </profiles>
+</dds>

@@ -1,0 +1,109 @@
+#!/usr/bin/env bash
+# CTest compose_config_valid: deploy/docker/docker-compose.yml is valid for docker-compose (no
+# engine needed for `config`) and describes the two-host setup: services master and slave on one
+# bridge network with a fixed subnet and static addresses, each side's --interface its own address
+# and --peer the other's, the same entry points as deploy/netns/run-pair.sh, out/ mounted, and the
+# scenario selectable through TELEOP_SCENARIO (default Case 1).
+#
+#   tests/system/check_compose.sh COMPOSE_FILE
+#
+# Exit 0 when every check holds, 1 otherwise, 77 (skip) when docker-compose is not installed.
+set -euo pipefail
+me=check_compose
+file=${1:?usage: check_compose.sh COMPOSE_FILE}
+if ! command -v docker-compose >/dev/null 2>&1; then
+  echo "$me: skipped: docker-compose is not installed (deploy/bootstrap.sh installs it)" >&2
+  exit 77
+fi
+
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+# A variable set in the caller's environment must not change what is checked.
+if ! env -u TELEOP_SCENARIO -u TELEOP_DOMAIN docker-compose -f "$file" config >"$tmp/config.yml" 2>"$tmp/err"; then
+  echo "$me: FAILED: docker-compose -f $file config:" >&2
+  cat "$tmp/err" >&2
+  exit 1
+fi
+
+# The canonical output of `config`: per service its command items and its ipv4_address.
+awk '
+  /^services:/ { in_services = 1; next }
+  /^[^ ]/ { in_services = 0 }
+  /^networks:/ { in_networks = 1; next }
+  in_networks && /subnet:/ { print "subnet " $NF }
+  in_networks && /driver: bridge/ { print "bridge" }
+  !in_services { next }
+  /^  [A-Za-z0-9_.-]+:$/ { svc = $1; sub(":", "", svc); in_cmd = 0; print "service " svc; next }
+  /^    command:/ { in_cmd = 1; next }
+  /^    [A-Za-z_]/ { in_cmd = 0 }
+  in_cmd && /^    - / { v = $0; sub(/^    - /, "", v); gsub(/^'\''|'\''$/, "", v); cmd[svc] = cmd[svc] " " v; next }
+  /ipv4_address:/ { print "ip " svc " " $NF }
+  /:\/opt\/teleop\/out/ { print "volume " svc " " $NF }
+  END { for (s in cmd) print "cmd " s cmd[s] }
+' "$tmp/config.yml" >"$tmp/facts"
+
+fail=0
+check() {  # check DESCRIPTION COMMAND...
+  local what=$1
+  shift
+  if "$@"; then echo "$me: ok: $what"; else echo "$me: FAILED: $what" >&2; fail=1; fi
+}
+fact() { grep -E "^$1" "$tmp/facts" | head -n 1 | cut -d' ' -f"$2"- || true; }
+
+ip_m=$(fact "ip master " 3)
+ip_s=$(fact "ip slave " 3)
+cmd_m=" $(fact "cmd master " 3) "
+cmd_s=" $(fact "cmd slave " 3) "
+subnet=$(fact "subnet " 2)
+
+check "service master exists" grep -q '^service master$' "$tmp/facts"
+check "service slave exists" grep -q '^service slave$' "$tmp/facts"
+check "a fixed subnet ($subnet)" test -n "$subnet"
+check "a bridge network" grep -q '^bridge$' "$tmp/facts"
+check "master has a static IPv4 address ($ip_m)" test -n "$ip_m"
+check "slave has a static IPv4 address ($ip_s)" test -n "$ip_s"
+check "the two addresses differ" test "$ip_m" != "$ip_s"
+prefix=${subnet%.*}  # a /24: the first three octets
+check "both addresses inside $subnet" test "${ip_m%.*}" = "$prefix" -a "${ip_s%.*}" = "$prefix"
+case $cmd_m in *" --interface $ip_m "*) r=0 ;; *) r=1 ;; esac
+check "master: --interface $ip_m (its own address)" test $r -eq 0
+case $cmd_m in *" --peer $ip_s "*) r=0 ;; *) r=1 ;; esac
+check "master: --peer $ip_s (the slave's address)" test $r -eq 0
+case $cmd_s in *" --interface $ip_s "*) r=0 ;; *) r=1 ;; esac
+check "slave: --interface $ip_s (its own address)" test $r -eq 0
+case $cmd_s in *" --peer $ip_m "*) r=0 ;; *) r=1 ;; esac
+check "slave: --peer $ip_m (the master's address)" test $r -eq 0
+# The entry points of deploy/netns/run-pair.sh: BUILD_DIR/master/teleop-master and
+# BUILD_DIR/slave/teleop-slave with --scenario, --domain, --peer, --interface, --out.
+case $cmd_m in " "*/master/teleop-master" "*) r=0 ;; *) r=1 ;; esac
+check "master runs build/master/teleop-master" test $r -eq 0
+case $cmd_s in " "*/slave/teleop-slave" "*) r=0 ;; *) r=1 ;; esac
+check "slave runs build/slave/teleop-slave" test $r -eq 0
+for opt in --scenario --domain --out; do
+  case "$cmd_m|$cmd_s" in *" $opt "*"|"*" $opt "*) r=0 ;; *) r=1 ;; esac
+  check "both sides take $opt" test $r -eq 0
+done
+case $cmd_m in *" --scenario deploy/scenarios/case1_free_motion.pbtxt "*) r=0 ;; *) r=1 ;; esac
+check "the default scenario is Case 1" test $r -eq 0
+check "master mounts out/ ($(fact "volume master " 3))" grep -q '^volume master .*/out:/opt/teleop/out' "$tmp/facts"
+check "slave mounts out/ ($(fact "volume slave " 3))" grep -q '^volume slave .*/out:/opt/teleop/out' "$tmp/facts"
+domain_m=$(echo "$cmd_m" | sed -n 's/.* --domain \([^ ]*\) .*/\1/p')
+domain_s=$(echo "$cmd_s" | sed -n 's/.* --domain \([^ ]*\) .*/\1/p')
+check "both sides on one DDS domain ($domain_m)" test -n "$domain_m" -a "$domain_m" = "$domain_s"
+
+# The scenario is selectable by TELEOP_SCENARIO.
+alt=deploy/scenarios/case2_human_operator.pbtxt
+if TELEOP_SCENARIO=$alt docker-compose -f "$file" config >"$tmp/alt.yml" 2>"$tmp/err"; then
+  n=$(grep -c -- "- $alt\$" "$tmp/alt.yml" || true)
+  check "TELEOP_SCENARIO=$alt reaches both sides" test "$n" -eq 2
+else
+  cat "$tmp/err" >&2
+  check "docker-compose config with TELEOP_SCENARIO set" false
+fi
+
+if [ $fail -ne 0 ]; then
+  echo "$me: the normalized configuration:" >&2
+  cat "$tmp/config.yml" >&2
+  exit 1
+fi
+echo "$me: $file: valid; master $ip_m <-> slave $ip_s on $subnet"
