@@ -297,8 +297,10 @@ namespace teleop::netem {
 namespace {
 
 TEST(ShimVsSim, SameSeedSamePerPacketFatesInTeleopSimAndOnTheWire) {
-  // One scenario: the paper's forward jitter, independent reordering, 10 % Bernoulli loss, 2 %
-  // duplicates, packet channel, 3 s. teleop-sim writes each packet's fate; the shim, configured
+  // One scenario: the paper's forward jitter with its noise drawn per packet (hold_s 0: the
+  // delay then depends on the send time only through the smooth sinusoid, so the wire's pacing
+  // jitter cannot move a packet into another noise window), independent reordering, 10 %
+  // Bernoulli loss, 2 % duplicates, packet channel, 3 s. teleop-sim writes each packet's fate; the shim, configured
   // from the same file, decides for the real datagrams.
   const std::string text = R"(
 dof: 2
@@ -307,7 +309,7 @@ master { plant { mass_kg: [1.2, 1.1] length_m: [1, 2] } nominal { mass_kg: [1, 1
 slave  { plant { mass_kg: [1.3, 1.2] length_m: [1, 2] } nominal { mass_kg: [1, 1] length_m: [1, 2] } q0_rad: [0, 0] }
 network {
   channel: PACKET
-  forward { paper_jitter {} seed: 11 loss { bernoulli: 0.1 } duplicate_probability: 0.02 }
+  forward { paper_jitter { hold_s: 0 } seed: 11 loss { bernoulli: 0.1 } duplicate_probability: 0.02 }
 }
 )";
   const config::Scenario sc = config::parse_scenario(text, "packet-test");
@@ -339,11 +341,10 @@ network {
     const double d = static_cast<double>(g.due_ns - g.arrival_ns) * 1e-9;
     if (std::abs(d - sim_rows[k].delay_s) <= 1e-3) ++same_delay;
   }
-  // Loss is decided per datagram index: identical. Delays follow the send time, which on the
-  // wire is paced to about 0.1 ms: a datagram that crosses a 0.1 s noise window differently may
-  // differ, a handful at most.
+  // Loss is decided per datagram index: identical. Delays follow the send time through the
+  // sinusoid (slope at most 0.6 s/s), and the wire's pacing is good to a fraction of a ms.
   EXPECT_EQ(same_fate, 3000u);
-  EXPECT_GE(static_cast<double>(same_delay), 0.98 * static_cast<double>(delivered))
+  EXPECT_GE(static_cast<double>(same_delay), 0.99 * static_cast<double>(delivered))
       << same_delay << " of " << delivered;
   EXPECT_NEAR(static_cast<double>(r.stats.dropped), 300.0, 60.0);
   std::printf("sim vs wire: %zu of 3000 fates equal, %zu of %zu delays within 1 ms\n", same_fate,

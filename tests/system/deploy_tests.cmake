@@ -1,0 +1,25 @@
+# Deployment system tests (DESIGN.md section 11; issue 4, "Must show" 2), label "system".
+# Included from tests/system/CMakeLists.txt.
+#
+# compose_config_valid: deploy/docker/docker-compose.yml passes `docker-compose config` (no engine
+#   needed) and describes master and slave with static addresses, each one's --interface its own
+#   address and --peer the other's. Skips (77) where docker-compose is not installed.
+# netns_two_hosts: deploy/netns/run-pair.sh runs the two sides in two network namespaces joined
+#   by a veth pair, Case 1 for 20 s; teleop-report merges the run; bounded, rms_error_late_rad,
+#   the samples received and the veth counters are checked. Root only: skips (77) otherwise.
+#   It runs alone (RUN_SERIAL): two 1 kHz loops already fill this 2-core machine.
+add_test(NAME compose_config_valid
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_compose.sh
+          ${PROJECT_SOURCE_DIR}/deploy/docker/docker-compose.yml)
+set_tests_properties(compose_config_valid PROPERTIES
+  LABELS system TIMEOUT 60 SKIP_RETURN_CODE 77)
+
+add_test(NAME netns_two_hosts
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_pair_test.sh
+          ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/netns_two_hosts
+          $<TARGET_FILE:teleop-report>)
+set_tests_properties(netns_two_hosts PROPERTIES
+  LABELS system TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
+  ENVIRONMENT "RUN_PAIR_TIMEOUT=200"
+  # What run-pair.sh runs: ${PROJECT_BINARY_DIR}/master/teleop-master and slave/teleop-slave.
+  REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>")
