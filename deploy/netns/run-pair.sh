@@ -87,6 +87,13 @@ sleeper=
 made_m=0
 made_s=0
 
+# A child that has exited but is not reaped yet still answers kill -0: look at its state.
+alive() {
+  local st
+  st=$(sed 's/.*) //' "/proc/$1/stat" 2>/dev/null | cut -d' ' -f1) || return 1
+  [ -n "$st" ] && [ "$st" != Z ]
+}
+
 # shellcheck disable=SC2317  # invoked by the EXIT trap
 cleanup() {
   local rc=$?
@@ -94,7 +101,7 @@ cleanup() {
   local p
   for p in $pid_m $pid_s; do kill -TERM "$p" 2>/dev/null || true; done
   for p in $pid_m $pid_s; do
-    for _ in $(seq 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
+    for _ in $(seq 50); do alive "$p" || break; sleep 0.1; done
     kill -KILL "$p" 2>/dev/null || true
     wait "$p" 2>/dev/null || true
   done
@@ -113,21 +120,31 @@ trap cleanup EXIT
 trap 'echo "$me: interrupted, stopping both sides" >&2; exit 130' INT
 trap 'echo "$me: terminated, stopping both sides" >&2; exit 143' TERM
 
-if ! err=$(ip netns add "$ns_m" 2>&1); then
+make_ns() {
+  local err
+  if err=$(ip netns add "$1" 2>&1); then return 0; fi
+  case $err in
+    *exists*)
+      echo "$me: namespace $1 exists already (left by a killed run? 'ip netns del $1')" >&2
+      exit 1 ;;
+  esac
   echo "$me: skipped: 'ip netns' does not work here: $err" >&2
   exit 77
-fi
+}
+make_ns "$ns_m"
 made_m=1
-if ! err=$(ip netns add "$ns_s" 2>&1); then
-  echo "$me: skipped: 'ip netns' does not work here: $err" >&2
-  exit 77
-fi
+make_ns "$ns_s"
 made_s=1
 
 # The veth ends are created directly inside the namespaces: nothing appears in the host's one.
 ip link add "$veth_m" netns "$ns_m" type veth peer name "$veth_s" netns "$ns_s"
 ip -n "$ns_m" link set lo up
 ip -n "$ns_s" link set lo up
+# IPv4 only on the link: no IPv6 autoconfiguration chatter in the counters (best effort).
+for ns in "$ns_m" "$ns_s"; do
+  ip netns exec "$ns" sysctl -qw net.ipv6.conf.all.disable_ipv6=1 >/dev/null 2>&1 || true
+  ip netns exec "$ns" sysctl -qw net.ipv6.conf.default.disable_ipv6=1 >/dev/null 2>&1 || true
+done
 ip -n "$ns_m" addr add "$ip_m/24" dev "$veth_m"
 ip -n "$ns_s" addr add "$ip_s/24" dev "$veth_s"
 ip -n "$ns_m" link set "$veth_m" up
@@ -181,8 +198,7 @@ while [ -z "$rc_m" ] || [ -z "$rc_s" ]; do
     if [ -z "$rc_s" ]; then kill -TERM "$pid_s" 2>/dev/null || true; fi
     # Give them a moment to close their recordings, then the EXIT trap does the rest.
     for _ in $(seq 50); do
-      { [ -n "$rc_m" ] || ! kill -0 "$pid_m" 2>/dev/null; } &&
-        { [ -n "$rc_s" ] || ! kill -0 "$pid_s" 2>/dev/null; } && break
+      { [ -n "$rc_m" ] || ! alive "$pid_m"; } && { [ -n "$rc_s" ] || ! alive "$pid_s"; } && break
       sleep 0.1
     done
     break

@@ -300,8 +300,8 @@ TEST(ShimVsSim, SameSeedSamePerPacketFatesInTeleopSimAndOnTheWire) {
   // One scenario: the paper's forward jitter with its noise drawn per packet (hold_s 0: the
   // delay then depends on the send time only through the smooth sinusoid, so the wire's pacing
   // jitter cannot move a packet into another noise window), independent reordering, 10 %
-  // Bernoulli loss, 2 % duplicates, packet channel, 3 s. teleop-sim writes each packet's fate; the shim, configured
-  // from the same file, decides for the real datagrams.
+  // Bernoulli loss, 2 % duplicates, packet channel, 3 s. teleop-sim writes each packet's fate; the
+  // shim, configured from the same file, decides for the real datagrams.
   const std::string text = R"(
 dof: 2
 simulation { duration_s: 3 }

@@ -5,7 +5,8 @@
 # the checks: the loop stayed bounded, rms_error_late_rad <= 0.05 rad, delay_est_error_ms p99
 # <= 1 ms (assume_synchronized: one host clock), both sides received samples (at least a quarter
 # of the 1 kHz stream each; reordered samples are dropped by the BEST_EFFORT reader, so not all),
-# the traffic went over the veth (its packet counters), and no namespace is left behind.
+# the traffic went over the veth (its packet counters) and nowhere else (the namespaces'
+# loopbacks stay silent), and no namespace is left behind.
 #
 #   tests/system/netns_pair_test.sh BUILD_DIR [OUT_DIR [TELEOP_REPORT]]
 #
@@ -68,6 +69,9 @@ if [ -f "$out/run/netns.txt" ]; then
     rx=$(sed -n "s/^${side}_veth_rx_packets=//p" "$out/run/netns.txt")
     check "$side's veth sent $tx packets (> 10000)" gt "$tx" 10000
     check "$side's veth received $rx packets (> 10000)" gt "$rx" 10000
+    # Nothing on other addresses: the namespace's only other interface is its loopback.
+    lo=$(sed -n "s/^${side}_lo_tx_packets=//p" "$out/run/netns.txt")
+    check "$side's loopback carried $lo packets (none)" test "$lo" = 0
   done
 else
   check "run-pair.sh wrote $out/run/netns.txt" false

@@ -150,10 +150,13 @@ int run_dof(const SideOptions& o) {
     mine.start_unix_ns = start_rt;
     ep.update_session(mine);
   } else {
-    while (!o.stop->load() && peer && peer->start_unix_ns == 0) {
-      peer = ep.wait_for_peer(std::chrono::milliseconds(200), *o.stop);
+    peer = ep.wait_for_peer(timeout, *o.stop, /*with_start=*/true);
+    if (!peer) {
+      if (o.stop->load()) return 130;
+      std::fprintf(stderr, "%s: the master matched but never proposed a start time (%.0f s)\n",
+                   name, o.wait_timeout_s);
+      return 1;
     }
-    if (!peer) return o.stop->load() ? 130 : 1;
     start_rt = peer->start_unix_ns;
   }
   const std::int64_t start_mono = mono_ns() + (start_rt - ep.clock().now_ns());

@@ -289,12 +289,13 @@ void Endpoint::update_session(const SessionDigest& mine) {
 }
 
 std::optional<SessionDigest> Endpoint::wait_for_peer(std::chrono::milliseconds timeout,
-                                                     const std::atomic<bool>& stop) {
+                                                     const std::atomic<bool>& stop,
+                                                     bool with_start) {
   Impl& m = *impl_;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   std::unique_lock<std::mutex> lock(m.mu);
   while (!stop.load()) {
-    if (m.peer) return m.peer;
+    if (m.peer && (!with_start || m.peer->start_unix_ns != 0)) return m.peer;
     if (m.cv.wait_until(lock, std::min(deadline, std::chrono::steady_clock::now() +
                                                      std::chrono::milliseconds(100))) ==
             std::cv_status::timeout &&

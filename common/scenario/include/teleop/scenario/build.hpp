@@ -41,7 +41,7 @@ Vec<N> to_vec(const std::vector<double>& v) {
 
 inline dynamics::Integrator integrator(config::IntegratorKind k) {
   return k == config::IntegratorKind::kSemiImplicitEuler ? dynamics::Integrator::kSemiImplicitEuler
-                                                          : dynamics::Integrator::kRk4;
+                                                         : dynamics::Integrator::kRk4;
 }
 
 }  // namespace teleop::scenario

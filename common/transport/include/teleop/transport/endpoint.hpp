@@ -60,10 +60,11 @@ class Endpoint {
   Endpoint(const Endpoint&) = delete;
   Endpoint& operator=(const Endpoint&) = delete;
 
-  /// Waits for the other side's session digest (the newest one it published). Empty on timeout
-  /// or when `stop` becomes true.
+  /// Waits for the other side's session digest (the newest one it published); with `with_start`,
+  /// for one that carries a start time. Empty on timeout or when `stop` becomes true.
   std::optional<SessionDigest> wait_for_peer(std::chrono::milliseconds timeout,
-                                             const std::atomic<bool>& stop);
+                                             const std::atomic<bool>& stop,
+                                             bool with_start = false);
   /// Waits until the state writer and reader are matched with the other side's, both ways.
   bool wait_matched(std::chrono::milliseconds timeout, const std::atomic<bool>& stop);
   /// Waits (bounded) until the other side has acknowledged this side's digest, so that it learns
