@@ -4,7 +4,9 @@ include(GoogleTest)
 add_executable(test_shim test_shim.cpp)
 target_link_libraries(test_shim PRIVATE teleop::netem teleop::idl teleop::sim teleop::config teleop::test_support
                                         GTest::gtest_main teleop::warnings)
-gtest_discover_tests(test_shim DISCOVERY_MODE PRE_TEST PROPERTIES LABELS integration TIMEOUT 120)
+# Timing-sensitive (2 ms precision on real sockets): alone, not beside other tests.
+gtest_discover_tests(test_shim DISCOVERY_MODE PRE_TEST
+  PROPERTIES LABELS integration TIMEOUT 120 RUN_SERIAL TRUE)
 
 add_executable(test_endpoint test_endpoint.cpp)
 target_link_libraries(test_endpoint PRIVATE teleop::transport teleop::idl fastrtps GTest::gtest_main

@@ -331,24 +331,39 @@ network {
     if (!g.duplicate) wire[g.index] = &g;
   }
   ASSERT_EQ(wire.size(), 3000u);
-  size_t same_fate = 0, same_delay = 0, delivered = 0;
+  // Delay = deterministic part (the sinusoid of the send time) + noise (drawn per packet index).
+  // The noise must be the very same draw on both sides; the sinusoid differs only by the wire's
+  // pacing error (slope at most 0.6 s/s), which a loaded machine can make a few ms.
+  const DelayModel model(sc.network.forward.link.delay);
+  size_t same_fate = 0, same_noise = 0, close_delay = 0, delivered = 0, clamped = 0;
   for (size_t k = 0; k < sim_rows.size(); ++k) {
     const GroundTruth& g = *wire.at(k);
     const bool wire_drop = g.drop != DropReason::kNone;
     if (wire_drop == sim_rows[k].drop) ++same_fate;
     if (wire_drop || sim_rows[k].drop) continue;
     ++delivered;
-    const double d = static_cast<double>(g.due_ns - g.arrival_ns) * 1e-9;
-    if (std::abs(d - sim_rows[k].delay_s) <= 1e-3) ++same_delay;
+    const double d_wire = static_cast<double>(g.due_ns - g.arrival_ns) * 1e-9;
+    const double d_sim = sim_rows[k].delay_s;
+    const double t_wire = static_cast<double>(g.arrival_ns) * 1e-9;
+    const double t_sim = static_cast<double>(k) * sc.simulation.step_s;
+    const auto& cfg = sc.network.forward.link.delay;
+    if (d_wire <= cfg.min_s + 1e-9 || d_wire >= cfg.max_s - 1e-9 || d_sim <= cfg.min_s + 1e-9 ||
+        d_sim >= cfg.max_s - 1e-9) {
+      ++clamped;  // the clamp hides the noise
+      continue;
+    }
+    const double noise_wire = d_wire - model.deterministic_s(t_wire);
+    const double noise_sim = d_sim - model.deterministic_s(t_sim);
+    if (std::abs(noise_wire - noise_sim) <= 2e-9) ++same_noise;  // ns rounding of due times
+    if (std::abs(d_wire - d_sim) <= 1e-3) ++close_delay;
   }
-  // Loss is decided per datagram index: identical. Delays follow the send time through the
-  // sinusoid (slope at most 0.6 s/s), and the wire's pacing is good to a fraction of a ms.
-  EXPECT_EQ(same_fate, 3000u);
-  EXPECT_GE(static_cast<double>(same_delay), 0.99 * static_cast<double>(delivered))
-      << same_delay << " of " << delivered;
+  EXPECT_EQ(same_fate, 3000u);  // loss is decided per datagram index: identical
+  EXPECT_EQ(same_noise, delivered - clamped);
+  EXPECT_GE(static_cast<double>(close_delay), 0.95 * static_cast<double>(delivered - clamped));
   EXPECT_NEAR(static_cast<double>(r.stats.dropped), 300.0, 60.0);
-  std::printf("sim vs wire: %zu of 3000 fates equal, %zu of %zu delays within 1 ms\n", same_fate,
-              same_delay, delivered);
+  std::printf("sim vs wire: %zu of 3000 fates equal, %zu of %zu noise draws equal (%zu clamped), "
+              "%zu delays within 1 ms\n",
+              same_fate, same_noise, delivered - clamped, clamped, close_delay);
 }
 
 TEST(Shim, ScopeAllDelaysDiscoveryToo) {
