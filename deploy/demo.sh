@@ -37,7 +37,8 @@ awk -v fwd="$PWD/$out/run/slave/packets_in.csv" -v bwd="$PWD/$out/run/master/pac
 "$build/common/tools/teleop-sim" --scenario "$out/replay.pbtxt" --out "$out/replay-run" -q
 
 "$build/common/tools/teleop-report" "$out/run" "$out/replay-run" --out "$out" \
+  --label networked --label replay \
   --title "Case 1 over Fast DDS through the netem shim (paper jitter), and its offline replay"
-"$build/common/tools/teleop-compare" "$out/aftc-networked" "$out/aftc" > "$out/replay_vs_networked.json"
+"$build/common/tools/teleop-compare" "$out/networked" "$out/replay" > "$out/replay_vs_networked.json"
 echo "demo: networked vs offline replay: $(cat "$out/replay_vs_networked.json")"
-echo "demo: report in $out/report.md (figures $out/*.png; metrics $out/aftc-networked/metrics.json)"
+echo "demo: report in $out/report.md (figures $out/*.png; metrics $out/networked/metrics.json, $out/replay/metrics.json)"

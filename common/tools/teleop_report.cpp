@@ -108,6 +108,9 @@ int main(int argc, char** argv) {
   app.add_option("RUN_DIR", runs, "run directories (each with recording.pb)")->required();
   app.add_option("--out", out_dir, "output directory")->required();
   app.add_option("--title", title, "report title");
+  std::vector<std::string> given_labels;
+  app.add_option("--label", given_labels,
+                 "a name per run, in order (default: the controller, -networked for a pair)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -125,7 +128,13 @@ int main(int argc, char** argv) {
     fs::create_directories(out_dir);
     std::vector<teleop::report::RunInput> inputs;
     std::set<std::string> labels;
-    for (const std::string& dir : runs) {
+    if (!given_labels.empty() && given_labels.size() != runs.size()) {
+      std::cerr << "teleop-report: --label given " << given_labels.size() << " times for "
+                << runs.size() << " runs\n";
+      return 2;
+    }
+    for (std::size_t run_index = 0; run_index < runs.size(); ++run_index) {
+      const std::string& dir = runs[run_index];
       std::optional<teleop::sim::NetworkMetrics> net;
       teleop::recording::Contents c;
       if (is_networked(dir)) {
@@ -144,6 +153,7 @@ int main(int argc, char** argv) {
       }
       std::string label = c.header.controller.empty() ? "run" : c.header.controller;
       if (net) label += "-networked";
+      if (!given_labels.empty()) label = given_labels[run_index];
       if (labels.count(label)) label += "-" + fs::path(dir).filename().string();
       labels.insert(label);
       const fs::path run_out = fs::path(out_dir) / label;

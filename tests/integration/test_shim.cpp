@@ -361,9 +361,10 @@ network {
   EXPECT_EQ(same_noise, delivered - clamped);
   EXPECT_GE(static_cast<double>(close_delay), 0.95 * static_cast<double>(delivered - clamped));
   EXPECT_NEAR(static_cast<double>(r.stats.dropped), 300.0, 60.0);
-  std::printf("sim vs wire: %zu of 3000 fates equal, %zu of %zu noise draws equal (%zu clamped), "
-              "%zu delays within 1 ms\n",
-              same_fate, same_noise, delivered - clamped, clamped, close_delay);
+  std::printf(
+      "sim vs wire: %zu of 3000 fates equal, %zu of %zu noise draws equal (%zu clamped), "
+      "%zu delays within 1 ms\n",
+      same_fate, same_noise, delivered - clamped, clamped, close_delay);
 }
 
 TEST(Shim, ScopeAllDelaysDiscoveryToo) {
