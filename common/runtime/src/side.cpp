@@ -330,7 +330,6 @@ int run_dof(const SideOptions& o) {
   });
 
   // Status line, 2 Hz, on stderr.
-  const auto t_start = std::chrono::steady_clock::now();
   while (!live.done.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     if (o.quiet || mono_ns() < start_mono) continue;
@@ -349,7 +348,6 @@ int run_dof(const SideOptions& o) {
                  static_cast<unsigned long long>(live.misses.load()),
                  ep.peer_alive() ? "" : "  (peer gone)");
   }
-  (void)t_start;
   control.join();
   publisher.join();
   recorder.join();
