@@ -28,7 +28,7 @@ teleop_add_gtest(test_netem_models LABEL unit
   SOURCES netem/test_delay_model.cpp
   LIBS teleop::netem_models)
 teleop_add_gtest(test_config LABEL unit
-  SOURCES config/test_scenario.cpp
+  SOURCES config/test_scenario.cpp config/test_fuzz_loaders.cpp
   LIBS teleop::config)
 teleop_add_gtest(test_sim LABEL unit
   SOURCES sim/test_metrics.cpp sim/test_recording.cpp sim/test_channel.cpp
