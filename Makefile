@@ -5,7 +5,9 @@ JOBS ?= $(shell nproc)
 MAKEFLAGS += --no-print-directory
 CTEST_ARGS ?=
 
-.PHONY: all bootstrap configure build test demo bench format clean
+.PHONY: all bootstrap configure build test demo bench stress soak format clean
+
+SOAK_MINUTES ?= 10
 
 all: build
 
@@ -26,6 +28,15 @@ demo: build
 
 bench: build
 	@bash tests/bench/run.sh $(BUILD_DIR)
+
+# The network-jitter stress matrix (teleop-sim packet mode) plus a networked subset: a Markdown
+# table and a plot in out/stress.
+stress: build
+	@bash tests/stress/run.sh --build $(BUILD_DIR) --subset full --networked --out out/stress
+
+# A long networked run (paper jitter, 5 % loss): resident memory and deadline misses, out/soak.
+soak: build
+	@bash tests/stress/soak.sh --build $(BUILD_DIR) --out out/soak --minutes $(SOAK_MINUTES)
 
 format:
 	@git ls-files '*.cpp' '*.hpp' | xargs clang-format -i

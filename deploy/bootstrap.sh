@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libspdlog-dev libfmt-dev libcli11-dev
   gnuplot-nox
+  jq
   iproute2 docker-compose
 )
 

@@ -1,5 +1,6 @@
 // teleop-report: recordings -> trajectory.csv, metrics.json, the paper's figures, report.md.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -22,19 +23,38 @@ bool is_networked(const std::string& dir) {
          fs::exists(fs::path(dir) / "slave" / "recording.pb");
 }
 
-// Each side recorded its own half; step k of both is the same instant (they start together).
+// Each side recorded its own half; records are joined on the step time (a side that rejoined
+// after a restart starts later than the other).
 teleop::recording::Contents merge_sides(const std::string& dir, teleop::sim::NetworkMetrics& net) {
   using teleop::recording::StepRecord;
   teleop::recording::Contents m =
       teleop::recording::read((fs::path(dir) / "master" / "recording.pb").string());
-  const teleop::recording::Contents s =
+  teleop::recording::Contents s =
       teleop::recording::read((fs::path(dir) / "slave" / "recording.pb").string());
-  for (const teleop::recording::Contents* c :
-       {static_cast<const teleop::recording::Contents*>(&m), &s}) {
+  for (const teleop::recording::Contents* c : std::initializer_list<const teleop::recording::Contents*>
+       {&m, &s}) {
     if (c->truncated) {
       std::cerr << "teleop-report: " << dir << ": a side's recording is truncated after "
                 << c->steps.size() << " steps; reporting what was recorded\n";
     }
+  }
+  const double h = m.header.step_s > 0 ? m.header.step_s : 1e-3;
+  auto first_k = [h](const teleop::recording::Contents& c) {
+    return c.steps.empty() ? 0 : std::llround(c.steps.front().t / h);
+  };
+  const long long k0 = std::max(first_k(m), first_k(s));
+  const std::size_t skip_m = static_cast<std::size_t>(k0 - first_k(m));
+  const std::size_t skip_s = static_cast<std::size_t>(k0 - first_k(s));
+  if (skip_m >= m.steps.size() || skip_s >= s.steps.size()) {
+    m.steps.clear();
+    s.steps.clear();
+  } else {
+    m.steps.erase(m.steps.begin(), m.steps.begin() + static_cast<std::ptrdiff_t>(skip_m));
+    s.steps.erase(s.steps.begin(), s.steps.begin() + static_cast<std::ptrdiff_t>(skip_s));
+  }
+  if (skip_m + skip_s > 0) {
+    std::cerr << "teleop-report: " << dir << ": the sides' recordings start apart; joining from t = "
+              << static_cast<double>(k0) * h << " s\n";
   }
   const std::size_t n = std::min(m.steps.size(), s.steps.size());
   std::vector<double> fwd, bwd, err;
@@ -52,6 +72,8 @@ teleop::recording::Contents merge_sides(const std::string& dir, teleop::sim::Net
     r.fe = o.fe;
     r.ws_norm = o.ws_norm;
     r.dtm = o.dtm;
+    r.mode_s = o.mode_s;
+    r.limits_s = o.limits_s;
     late += (r.lateness_s > m.header.step_s) + (o.lateness_s > m.header.step_s);
     // Each newly received sample once: its true delay and the estimate's error.
     if (r.remote_seq != last_m && r.remote_seq >= 0 && std::isfinite(r.dt_true_s)) {

@@ -12,3 +12,11 @@ add_executable(test_endpoint test_endpoint.cpp)
 target_link_libraries(test_endpoint PRIVATE teleop::transport teleop::idl fastrtps GTest::gtest_main
                                             teleop::warnings)
 gtest_discover_tests(test_endpoint DISCOVERY_MODE PRE_TEST PROPERTIES LABELS integration TIMEOUT 60)
+
+# DDS-Security: generates credentials with deploy/security/make-pki.sh into the build tree; as
+# root it also captures loopback datagrams (AF_PACKET). Fixed UDP domains per process.
+add_executable(test_security test_security.cpp)
+target_link_libraries(test_security PRIVATE teleop::transport teleop::idl teleop::test_support fastrtps
+                                            GTest::gtest_main teleop::warnings)
+gtest_discover_tests(test_security DISCOVERY_MODE PRE_TEST
+  PROPERTIES LABELS integration TIMEOUT 60 RUN_SERIAL TRUE)

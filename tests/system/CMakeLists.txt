@@ -20,3 +20,14 @@ target_compile_definitions(test_networked PRIVATE
 add_dependencies(test_networked teleop-master teleop-slave teleop-report)
 gtest_discover_tests(test_networked DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS system TIMEOUT 200 RUN_SERIAL TRUE)
+
+add_executable(test_faults test_faults.cpp)
+target_link_libraries(test_faults PRIVATE teleop::test_support teleop::recording GTest::gtest_main
+                                          teleop::warnings)
+target_compile_definitions(test_faults PRIVATE
+  TELEOP_MASTER_BIN="$<TARGET_FILE:teleop-master>"
+  TELEOP_SLAVE_BIN="$<TARGET_FILE:teleop-slave>"
+  TELEOP_REPORT_BIN="$<TARGET_FILE:teleop-report>")
+add_dependencies(test_faults teleop-master teleop-slave teleop-report)
+gtest_discover_tests(test_faults DISCOVERY_MODE PRE_TEST
+  PROPERTIES LABELS system TIMEOUT 200 RUN_SERIAL TRUE)

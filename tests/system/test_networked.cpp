@@ -130,6 +130,39 @@ TEST(Networked, ClockOffsetEstimatedAndAssumedSynchronizedIsBiased) {
               5.0);  // every estimate off by the offset
 }
 
+TEST(Networked, SecuredPairRunsCase1AndMissingCredentialsExitTwo) {
+  // DDS-Security with the credentials make-pki.sh makes: the pair runs Case 1 as usual.
+  const fs::path pki = kOut / "pki";
+  fs::remove_all(pki);
+  const CommandResult mk = run("bash " TELEOP_SOURCE_DIR "/deploy/security/make-pki.sh " +
+                               pki.string() + " --domain " + std::to_string(domain(5)));
+  ASSERT_EQ(mk.exit_code, 0) << mk.output;
+  const std::string m_dir = (pki / "hosts" / "master").string();
+  const std::string s_dir = (pki / "hosts" / "slave").string();
+  const CommandResult r = run_pair("secured", domain(5), "--duration 8 --security-dir " + m_dir,
+                                   "--duration 8 --security-dir " + s_dir);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* side : {"master", "slave"}) {
+    const Json sj = side_json("secured", side);
+    EXPECT_EQ(sj["steps"].num(), 8000) << side;
+    EXPECT_GT(sj["samples_received"].num(), 2000) << side;
+    EXPECT_EQ(sj["samples_rejected"].num(), 0) << side;
+  }
+  const Json mm = teleop::json::read_json_file((kOut / "secured" / "slave" / "metrics.json").string());
+  EXPECT_TRUE(mm["bounded"].b);
+  std::printf("secured case 1 (8 s): slave received %.0f samples\n",
+              side_json("secured", "slave")["samples_received"].num());
+  // One side secured, the other not: they never match (the unsecured one times out).
+  const CommandResult half = run_pair("half-secured", domain(6), "--duration 3 --wait-timeout 4",
+                                      "--duration 3 --wait-timeout 4 --security-dir " + s_dir);
+  EXPECT_NE(half.exit_code, 0) << half.output;
+  // Missing credentials: exit 2 naming the file.
+  const CommandResult miss = run(std::string(TELEOP_SLAVE_BIN) + " --scenario " + kCase1 +
+                                 " --security-dir " + (kOut / "no-such-pki").string());
+  EXPECT_EQ(miss.exit_code, 2) << miss.output;
+  EXPECT_NE(miss.output.find("make-pki.sh"), std::string::npos) << miss.output;
+}
+
 TEST(Networked, MismatchedScenariosRefuseEachOther) {
   fs::create_directories(kOut);
   std::ifstream in(kCase1);

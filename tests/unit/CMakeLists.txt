@@ -19,6 +19,7 @@ teleop_add_gtest(test_dynamics LABEL unit
   LIBS teleop::dynamics)
 teleop_add_gtest(test_control LABEL unit
   SOURCES control/test_aftc.cpp control/test_ftc.cpp control/test_bounds.cpp
+          control/test_supervisor.cpp
   LIBS teleop::control Boost::headers)
 teleop_add_gtest(test_no_alloc LABEL unit
   SOURCES control/test_no_alloc.cpp control/test_side_loop_no_alloc.cpp

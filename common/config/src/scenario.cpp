@@ -142,6 +142,16 @@ SideConfig to_side(const pb::Scenario& s, bool master, int dof, Problems& pr) {
   if (side.dq0_rad_s.empty()) side.dq0_rad_s.assign(static_cast<size_t>(dof), 0.0);
   side.disturbance_nm = to_sinusoids(in.disturbance_nm(), pr, path + ".disturbance_nm");
   require_size(pr, path + ".disturbance_nm", in.disturbance_nm_size(), dof, true);
+  const pb::Limits& lim = in.limits();
+  side.limits.torque_nm.assign(lim.torque_nm().begin(), lim.torque_nm().end());
+  side.limits.velocity_rad_s.assign(lim.velocity_rad_s().begin(), lim.velocity_rad_s().end());
+  side.limits.position_min_rad.assign(lim.position_min_rad().begin(), lim.position_min_rad().end());
+  side.limits.position_max_rad.assign(lim.position_max_rad().begin(), lim.position_max_rad().end());
+  side.limits.wall_stiffness_nm_rad = lim.wall_stiffness_nm_rad();
+  side.limits.brake_damping_nms_rad = lim.brake_damping_nms_rad();
+  Problems limits;
+  side.limits.validate(limits, dof);
+  pr.merge(limits, path + ".limits");
   side.aftc = to_aftc(in.aftc());
   side.ftc = to_ftc(in.ftc());
   Problems gains;
@@ -384,8 +394,42 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   pr.require_positive("metrics.settle_tol_rad", m.settle_tol_rad());
   pr.require_positive("metrics.bound_limit", m.bound_limit());
 
+  const pb::Safety& sf = s.safety();
+  out.safety.enabled = sf.enabled();
+  out.safety.watchdog_age_s = sf.watchdog_age_s();
+  out.safety.resume_after_s = sf.resume_after_s();
+  out.safety.ramp_s = sf.ramp_s();
+  out.safety.max_torque_step_nm = sf.max_torque_step_nm();
+  out.safety.hold_kp_nm_rad = sf.hold_kp_nm_rad();
+  out.safety.hold_kd_nms_rad = sf.hold_kd_nms_rad();
+  out.safety.master_kd_nms_rad = sf.master_kd_nms_rad();
+  out.safety.gravity_compensation = sf.gravity_compensation();
+  if (!(sf.watchdog_age_s() >= 0.0)) {
+    pr.add("safety.watchdog_age_s", sf.watchdog_age_s(), "must be >= 0 (0: automatic)");
+  } else {
+    Problems safety;
+    safety_for(out, false).validate(safety);
+    pr.merge(safety, "safety");
+  }
+
+  out.security.enabled = s.security().enabled();
+  out.security.dir = s.security().dir();
+  if (!out.security.dir.empty() && out.security.dir.front() != '/') {
+    const std::filesystem::path base = std::filesystem::path(source).parent_path();
+    out.security.dir = (base / out.security.dir).lexically_normal().string();
+  }
+
   pr.throw_if_any(source);
   return out;
+}
+
+control::SafetyParams safety_for(const Scenario& sc, bool master) {
+  control::SafetyParams p = sc.safety;
+  if (p.watchdog_age_s == 0.0) {
+    const netem::LinkConfig& in = master ? sc.network.backward.link : sc.network.forward.link;
+    p.watchdog_age_s = netem::max_delay_s(in) + 0.5;
+  }
+  return p;
 }
 
 Scenario load_scenario(const std::string& path) {

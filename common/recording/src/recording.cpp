@@ -94,6 +94,10 @@ void Writer::write(const StepRecord& s) {
   p->set_offset_est_s(s.offset_est_s);
   p->set_lateness_s(s.lateness_s);
   p->set_remote_seq(s.remote_seq);
+  p->set_mode_m(static_cast<std::uint32_t>(s.mode_m));
+  p->set_mode_s(static_cast<std::uint32_t>(s.mode_s));
+  p->set_limits_m(static_cast<std::uint32_t>(s.limits_m));
+  p->set_limits_s(static_cast<std::uint32_t>(s.limits_s));
   gp::util::SerializeDelimitedToZeroCopyStream(impl_->record, impl_->out.get());
   ++impl_->steps;
 }
@@ -168,6 +172,10 @@ Contents read(const std::string& path) {
     s.offset_est_s = p.offset_est_s();
     s.lateness_s = p.lateness_s();
     s.remote_seq = p.remote_seq();
+    s.mode_m = static_cast<int>(p.mode_m());
+    s.mode_s = static_cast<int>(p.mode_s());
+    s.limits_m = static_cast<int>(p.limits_m());
+    s.limits_s = static_cast<int>(p.limits_s());
     c.steps.push_back(std::move(s));
   }
   return c;

@@ -72,6 +72,8 @@ struct Live {
   std::atomic<std::int64_t> k{0};
   std::atomic<double> max_e{0.0}, delay_est_ms{0.0};
   std::atomic<std::uint64_t> misses{0};
+  std::atomic<int> mode{0};  // control::SafetyMode
+  std::atomic<std::uint64_t> holds{0}, limit_steps{0};
   std::atomic<bool> done{false};
 };
 
@@ -101,6 +103,12 @@ int run_dof(const SideOptions& o) {
   eo.limits.dof = N;
   eo.clock.mode = o.clock_mode;
   eo.inject_clock_offset_ns = o.inject_clock_offset_ns;
+  eo.security = o.security;
+  const control::SafetyParams safety = config::safety_for(sc, master);
+  if (safety.enabled) {
+    eo.deadline_in_s = safety.watchdog_age_s;
+    eo.deadline_out_s = config::safety_for(sc, !master).watchdog_age_s;
+  }
   transport::SessionDigest mine;
   mine.side = name;
   mine.dof = N;
@@ -108,6 +116,8 @@ int run_dof(const SideOptions& o) {
   mine.scenario_hash = transport::hash_text(sc.text);
   mine.scenario_name = sc.name;
   mine.software_version = "0.1.0";
+  if (!o.quiet && o.security.enabled)
+    std::fprintf(stderr, "%s: DDS-Security on (credentials in %s)\n", name, o.security.dir.c_str());
   transport::Endpoint ep(eo, mine);
 
   if (!o.quiet)
@@ -143,13 +153,26 @@ int run_dof(const SideOptions& o) {
                  peer->side.c_str(), o.wait_timeout_s);
     return 1;
   }
-  // The common start: the master proposes a CLOCK_REALTIME instant, the slave adopts it.
+  // The common start. A fresh pair: the slave says it is ready (-1), the master proposes a
+  // CLOCK_REALTIME instant, the slave adopts it, and both publish it. A side that restarts finds
+  // the survivor's start and rejoins the running session at the current step (in the safe hold
+  // until the survivor's samples are fresh).
   std::int64_t start_rt = 0;
-  if (master) {
+  if (peer->start_unix_ns > 0) {
+    start_rt = peer->start_unix_ns;
+  } else if (master) {
+    // Only once the slave is ready: a slow start on its side (DDS-Security's handshake) would
+    // otherwise make it join late.
+    if (!ep.wait_for_peer_start(-1, timeout, *o.stop)) {
+      if (o.stop->load()) return 130;
+      std::fprintf(stderr, "%s: the slave matched but never said it was ready (%.0f s)\n", name,
+                   o.wait_timeout_s);
+      return 1;
+    }
     start_rt = ep.clock().now_ns() + static_cast<std::int64_t>(o.start_delay_s * 1e9);
-    mine.start_unix_ns = start_rt;
-    ep.update_session(mine);
   } else {
+    mine.start_unix_ns = -1;
+    ep.update_session(mine);
     peer = ep.wait_for_peer(timeout, *o.stop, /*with_start=*/true);
     if (!peer) {
       if (o.stop->load()) return 130;
@@ -159,11 +182,29 @@ int run_dof(const SideOptions& o) {
     }
     start_rt = peer->start_unix_ns;
   }
+  mine.start_unix_ns = start_rt;
+  ep.update_session(mine);
   const std::int64_t start_mono = mono_ns() + (start_rt - ep.clock().now_ns());
+  // Joining late: the first step far enough ahead to set up the threads and lock the memory
+  // (0.5 s).
+  const std::int64_t now0 = mono_ns();
+  const std::int64_t k_first =
+      now0 < start_mono ? 0
+                        : std::min<std::int64_t>(
+                              (now0 + 500'000'000 - start_mono + period_ns - 1) / period_ns, steps);
+  const bool rejoin = k_first > 0;
+  if (k_first >= steps) {
+    std::fprintf(stderr, "%s: the %s's session (started %.1f s ago) is already over\n", name,
+                 peer->side.c_str(), static_cast<double>(mono_ns() - start_mono) * 1e-9);
+    return 1;
+  }
   // t = 0 of the incoming link's model is the common start, as in teleop-sim (steady_clock is
   // CLOCK_MONOTONIC on Linux).
   ep.shim().set_epoch(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(start_mono)));
-  if (!o.quiet)
+  if (!o.quiet && rejoin)
+    std::fprintf(stderr, "%s: rejoining the %s's running session at t = %.3f s of %.1f s\n", name,
+                 peer->side.c_str(), static_cast<double>(k_first) * h, sc.simulation.duration_s);
+  else if (!o.quiet)
     std::fprintf(stderr, "%s: matched the %s; running %.1f s from t0 in %.2f s\n", name,
                  peer->side.c_str(), sc.simulation.duration_s,
                  static_cast<double>(start_rt - ep.clock().now_ns()) * 1e-9);
@@ -199,13 +240,13 @@ int run_dof(const SideOptions& o) {
     transport::StateSample out;
     StepLog log;
     std::int64_t misses = 0;
-    for (std::int64_t k = 0; k < steps; ++k) {
+    for (std::int64_t k = k_first; k < steps; ++k) {
       const std::int64_t deadline = start_mono + k * period_ns;
       const timespec ts = to_timespec(deadline);
       clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
       const std::int64_t lateness = mono_ns() - deadline;
       if (lateness > period_ns) ++misses;
-      loop.step(k, ep.inbox(), out, log);
+      loop.step(k, mono_ns(), ep.peer_lost(), ep.inbox(), out, log);
       log.lateness_ns = lateness;
       if (pub_q.push(out)) sem_post(&pub_sem);
       if (!log_q.push(log)) ++log_dropped;
@@ -216,6 +257,12 @@ int run_dof(const SideOptions& o) {
       live.delay_est_ms.store(static_cast<double>(log.delay_est_ns) * 1e-6,
                               std::memory_order_relaxed);
       live.misses.store(static_cast<std::uint64_t>(misses), std::memory_order_relaxed);
+      const control::SafetyCounters& sc_n = loop.supervisor().counters();
+      live.mode.store(static_cast<int>(log.mode), std::memory_order_relaxed);
+      live.holds.store(sc_n.hold_entries, std::memory_order_relaxed);
+      live.limit_steps.store(
+          sc_n.torque_limit_steps + sc_n.velocity_limit_steps + sc_n.position_limit_steps,
+          std::memory_order_relaxed);
       if (o.stop->load(std::memory_order_relaxed)) break;
     }
     live.done.store(true);
@@ -248,14 +295,25 @@ int run_dof(const SideOptions& o) {
 
   // Recorder: steps into the recording (flushed every 100 ms), the shim's ground truth joined in.
   std::vector<netem::GroundTruth> truth;
-  truth.reserve(static_cast<size_t>(steps) + 1024);
+  // Every per-step and per-datagram figure kept for the end of the run is committed here, at the
+  // start (resized then cleared: the pages are touched), so resident memory does not grow during
+  // the run: about 100 B per step, 36 MB for 10 minutes.
+  auto commit = [](auto& v, std::size_t n) {
+    v.resize(n);
+    v.clear();
+  };
+  const std::size_t n_steps = static_cast<std::size_t>(steps - k_first) + 16;
   std::vector<double> est_err_ms, true_ms, est_ms, lateness_us;
+  commit(truth, 2 * n_steps + 4096);  // both-way state, duplicates, the session topic
+  commit(est_err_ms, n_steps);
+  commit(true_ms, n_steps);
+  commit(est_ms, n_steps);
+  commit(lateness_us, n_steps);
   const long rss_start_kb = resident_kb();
-  est_err_ms.reserve(static_cast<size_t>(steps));
-  lateness_us.reserve(static_cast<size_t>(steps));
   sim::MetricsAccumulator metrics(
       mine.controller,
       {sc.metrics.late_from_s, sc.metrics.settle_tol_rad, sc.metrics.bound_limit, h});
+  metrics.commit(n_steps);
   std::thread recorder([&] {
     pthread_setname_np(pthread_self(), "recorder");
     constexpr std::size_t kSn = 1 << 14;  // writer SN -> true delay, recent samples
@@ -310,6 +368,8 @@ int run_dof(const SideOptions& o) {
         rec.lateness_s = static_cast<double>(l.lateness_ns) * 1e-9;
         rec.remote_seq = l.have_remote ? static_cast<std::int64_t>(l.remote_seq) : -1;
         (master ? rec.wm_norm : rec.ws_norm) = l.w_norm;
+        (master ? rec.mode_m : rec.mode_s) = static_cast<int>(l.mode);
+        (master ? rec.limits_m : rec.limits_s) = l.limit_flags;
         writer.write(rec);
         metrics.add(rec);
         lateness_us.push_back(static_cast<double>(l.lateness_ns) * 1e-3);
@@ -338,7 +398,7 @@ int run_dof(const SideOptions& o) {
     const netem::ShimStats ss = ep.shim().stats();
     std::fprintf(stderr,
                  "%s t=%6.1f/%.0f s |e|max %.4f rad  dT_est %6.1f ms  offset %+7.2f ms  rx %llu  "
-                 "rejected %llu  shim drop %llu  misses %llu%s\n",
+                 "rejected %llu  shim drop %llu  misses %llu  holds %llu  limits %llu%s%s\n",
                  name, static_cast<double>(live.k.load()) * h, sc.simulation.duration_s,
                  live.max_e.load(), live.delay_est_ms.load(),
                  static_cast<double>(ce.offset_ns) * 1e-6,
@@ -346,6 +406,11 @@ int run_dof(const SideOptions& o) {
                  static_cast<unsigned long long>(c.rejected_total()),
                  static_cast<unsigned long long>(ss.dropped),
                  static_cast<unsigned long long>(live.misses.load()),
+                 static_cast<unsigned long long>(live.holds.load()),
+                 static_cast<unsigned long long>(live.limit_steps.load()),
+                 live.mode.load() == 0 ? ""
+                 : live.mode.load() == 1 ? "  SAFE HOLD"
+                                         : "  resuming",
                  ep.peer_alive() ? "" : "  (peer gone)");
   }
   control.join();
@@ -387,7 +452,8 @@ int run_dof(const SideOptions& o) {
   const transport::ClockSyncEstimate ce = ep.clock_estimate();
   const netem::ShimStats ss = ep.shim().stats();
   std::uint64_t misses = live.misses.load();
-  const double steps_run = static_cast<double>(live.k.load() + 1);
+  const double steps_run = static_cast<double>(live.k.load() + 1 - k_first);
+  const control::SafetyCounters sf = loop.supervisor().counters();
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
   std::ofstream side((fs::path(o.out_dir) / "side.json").string());
@@ -411,6 +477,15 @@ int run_dof(const SideOptions& o) {
                   : 0.0)
        << ",\n"
        << "  \"samples_received\": " << c.received << ",\n"
+       << "  \"first_step\": " << k_first << ",\n"
+       << "  \"safety\": {\"watchdog_age_s\": " << num(safety.watchdog_age_s)
+       << ", \"hold_entries\": " << sf.hold_entries << ", \"hold_s\": "
+       << num(static_cast<double>(sf.hold_steps) * h) << ", \"resumes\": " << sf.resumes
+       << ", \"torque_limit_steps\": " << sf.torque_limit_steps
+       << ", \"velocity_limit_steps\": " << sf.velocity_limit_steps
+       << ", \"position_limit_steps\": " << sf.position_limit_steps
+       << ", \"dds_deadline_missed\": " << c.deadline_missed
+       << ", \"dds_liveliness_lost\": " << c.liveliness_lost << "},\n"
        << "  \"samples_rejected\": " << c.rejected_total() << ",\n"
        << "  \"rejected\": {";
   for (int r = 1; r < transport::kRejectKinds; ++r) {

@@ -1,6 +1,8 @@
 // The per-step work of one side (see side_loop.hpp).
 #include "teleop/runtime/side_loop.hpp"
 
+#include <algorithm>
+
 #include "teleop/scenario/build.hpp"
 
 namespace teleop::runtime {
@@ -14,6 +16,7 @@ void SideLoop<N>::configure(const config::Scenario& sc, bool master) {
   const config::SideConfig& own = master ? sc.master : sc.slave;
   const config::SideConfig& other = master ? sc.slave : sc.master;
   ctrl_.configure(sc.controller, own.aftc, own.ftc, arm_params<N>(own.nominal), h_);
+  sup_.configure(config::safety_for(sc, master), own.limits, arm_params<N>(own.nominal), master, h_);
   const dynamics::Integrator integ =
       sc.simulation.integrator == config::IntegratorKind::kSemiImplicitEuler
           ? dynamics::Integrator::kSemiImplicitEuler
@@ -29,7 +32,8 @@ void SideLoop<N>::configure(const config::Scenario& sc, bool master) {
 }
 
 template <int N>
-void SideLoop<N>::step(std::int64_t k, transport::Mailbox<transport::StateSample>& inbox,
+void SideLoop<N>::step(std::int64_t k, std::int64_t now_mono_ns, bool peer_lost,
+                       transport::Mailbox<transport::StateSample>& inbox,
                        transport::StateSample& out, StepLog& log) noexcept {
   const double t = static_cast<double>(k) * h_;
   const bool fresh = inbox.read(remote_);
@@ -43,7 +47,13 @@ void SideLoop<N>::step(std::int64_t k, transport::Mailbox<transport::StateSample
     in_.dq_remote(j) = remote_.dq[j];
     in_.ddq_remote(j) = remote_.ddq[j];
   }
-  ctrl_.update(in_, out_);
+  // The age of the data in use: its estimated delay plus the time since it arrived. Before the
+  // first sample the stand-in is the agreed initial state, as of t = 0.
+  const double age =
+      have_remote_ ? 1e-9 * static_cast<double>(now_mono_ns - remote_.t_recv_mono_ns +
+                                                std::max<std::int64_t>(remote_.delay_est_ns, 0))
+                   : t;
+  sup_.update(ctrl_, in_, age, peer_lost, out_, tau_);
 
   Vec<N> ext;
   dynamics::Contact contact;
@@ -59,7 +69,7 @@ void SideLoop<N>::step(std::int64_t k, transport::Mailbox<transport::StateSample
     log.q[j] = in_.q(j);
     log.dq[j] = in_.dq(j);
   }
-  plant_.step(t, h_, out_.F + ext, contact);
+  plant_.step(t, h_, tau_ + ext, contact);
 
   out.seq = static_cast<std::uint64_t>(k);
   out.echo_t_send_ns = have_remote_ ? remote_.t_send_ns : 0;
@@ -70,11 +80,11 @@ void SideLoop<N>::step(std::int64_t k, transport::Mailbox<transport::StateSample
     out.q[j] = in_.q(j);
     out.dq[j] = in_.dq(j);
     out.ddq[j] = plant_.ddq()(j);  // the acceleration at t, as teleop-sim sends it
-    out.tau[j] = out_.F(j);
+    out.tau[j] = tau_(j);
     log.e[j] = out_.e(j);
     log.de[j] = out_.de(j);
     log.S[j] = out_.S(j);
-    log.F[j] = out_.F(j);
+    log.F[j] = tau_(j);  // what acted: after the safe hold and the limits
     log.ext[j] = ext(j) + plant_.contact_torque()(j);
   }
   log.remote_seq = remote_.seq;
@@ -86,6 +96,9 @@ void SideLoop<N>::step(std::int64_t k, transport::Mailbox<transport::StateSample
   log.have_remote = have_remote_;
   log.new_remote = fresh;
   log.w_norm = ctrl_.weight_norm();
+  log.age_s = age;
+  log.mode = sup_.mode();
+  log.limit_flags = sup_.limit_flags();
 }
 
 template class SideLoop<2>;

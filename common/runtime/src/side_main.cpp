@@ -2,6 +2,8 @@
 #include "teleop/runtime/side_main.hpp"
 
 #include <CLI/CLI.hpp>
+#include <unistd.h>
+
 #include <csignal>
 #include <cstdio>
 #include <iostream>
@@ -47,6 +49,10 @@ int side_main(int argc, char** argv, transport::Side side) {
   app.add_option("--duration", duration, "override the scenario's duration [s]")
       ->check(CLI::PositiveNumber);
   app.add_flag("--no-realtime", no_rt, "do not try SCHED_FIFO and mlockall");
+  std::string security_dir;
+  app.add_option("--security-dir", security_dir,
+                 "DDS-Security credentials (deploy/security/make-pki.sh); turns security on and "
+                 "overrides the scenario's security.dir");
   app.add_flag("-q,--quiet", o.quiet, "no status line");
   try {
     app.parse(argc, argv);
@@ -70,6 +76,26 @@ int side_main(int argc, char** argv, transport::Side side) {
   } catch (const ConfigError& e) {
     std::cerr << e.what() << "\n";
     return 2;
+  }
+  o.security.enabled = o.scenario.security.enabled || !security_dir.empty();
+  o.security.dir = security_dir.empty() ? o.scenario.security.dir : security_dir;
+  if (o.security.enabled) {
+    if (o.security.dir.empty()) {
+      std::cerr << "teleop-" << name
+                << ": security is enabled but no credentials directory is given (scenario "
+                   "security.dir or --security-dir; make one with deploy/security/make-pki.sh)\n";
+      return 2;
+    }
+    const transport::SecurityFiles f = transport::security_files(o.security, name);
+    for (const std::string* file : {&f.identity_ca, &f.identity_certificate, &f.private_key,
+                                    &f.permissions_ca, &f.governance, &f.permissions}) {
+      if (::access(file->c_str(), R_OK) != 0) {
+        std::cerr << "teleop-" << name << ": " << *file
+                  << ": missing or unreadable (make the credentials with "
+                     "deploy/security/make-pki.sh OUT_DIR, then --security-dir OUT_DIR)\n";
+        return 2;
+      }
+    }
   }
   o.out_dir = out_dir.empty() ? "out/" + name : out_dir;
   o.clock_mode = clock_mode == "estimate" ? transport::ClockMode::kEstimate

@@ -25,6 +25,13 @@ bool finite_below(const std::vector<double>& v, double limit) {
   return true;
 }
 
+double max_step(const std::vector<double>& now, const std::vector<double>& prev) {
+  double m = 0.0;
+  for (size_t k = 0; k < now.size() && k < prev.size(); ++k)
+    m = std::max(m, std::abs(now[k] - prev[k]));
+  return m;
+}
+
 double tv(const std::vector<double>& now, const std::vector<double>& prev) {
   double s = 0.0;
   for (size_t k = 0; k < now.size() && k < prev.size(); ++k) s += std::abs(now[k] - prev[k]);
@@ -80,7 +87,21 @@ void MetricsAccumulator::add(const recording::StepRecord& st) {
     settle_t_ = st.t + s_.step_s;  // earliest candidate: the next step
   }
   peak_ = std::max({peak_, max_abs(st.fm), max_abs(st.fs)});
-  if (steps_ > 0) tv_ += tv(st.fm, prev_fm_) + tv(st.fs, prev_fs_);
+  if (steps_ > 0) {
+    tv_ += tv(st.fm, prev_fm_) + tv(st.fs, prev_fs_);
+    max_step_ = std::max({max_step_, max_step(st.fm, prev_fm_), max_step(st.fs, prev_fs_)});
+  }
+  constexpr int kHold = 1;  // control::SafetyMode::kHold
+  hold_m_ += st.mode_m == kHold;
+  hold_s_ += st.mode_s == kHold;
+  entries_m_ += st.mode_m == kHold && prev_mode_m_ != kHold;
+  entries_s_ += st.mode_s == kHold && prev_mode_s_ != kHold;
+  prev_mode_m_ = st.mode_m;
+  prev_mode_s_ = st.mode_s;
+  const int lim = st.limits_m | st.limits_s;
+  lim_torque_ += (lim & 1) != 0;
+  lim_velocity_ += (lim & 2) != 0;
+  lim_position_ += (lim & 4) != 0;
   prev_fm_ = st.fm;
   prev_fs_ = st.fs;
   const double L = s_.bound_limit;
@@ -91,6 +112,13 @@ void MetricsAccumulator::add(const recording::StepRecord& st) {
   dtm_.push_back(st.dtm);
   dts_.push_back(st.dts);
   ++steps_;
+}
+
+void MetricsAccumulator::commit(std::size_t steps) {
+  for (std::vector<double>* v : {&dtm_, &dts_}) {
+    v->resize(v->size() + steps);
+    v->resize(v->size() - steps);
+  }
 }
 
 Metrics MetricsAccumulator::finish() const {
@@ -113,6 +141,14 @@ Metrics MetricsAccumulator::finish() const {
   m.bounded = bounded_ && std::isfinite(m.rms_error_late_rad) && std::isfinite(peak_);
   m.delay_fwd_ms = percentiles_ms(dtm_);
   m.delay_bwd_ms = percentiles_ms(dts_);
+  m.safe_hold_s_master = static_cast<double>(hold_m_) * s_.step_s;
+  m.safe_hold_s_slave = static_cast<double>(hold_s_) * s_.step_s;
+  m.safe_hold_entries_master = entries_m_;
+  m.safe_hold_entries_slave = entries_s_;
+  m.torque_limit_steps = lim_torque_;
+  m.velocity_limit_steps = lim_velocity_;
+  m.position_limit_steps = lim_position_;
+  m.max_torque_step_nm = max_step_;
   return m;
 }
 
@@ -131,6 +167,14 @@ std::vector<std::pair<std::string, std::string>> to_pairs(const Metrics& m) {
       {"steps", std::to_string(m.steps)},
       {"delay_fwd_ms", pct(m.network ? m.network->delay_fwd_ms : m.delay_fwd_ms)},
       {"delay_bwd_ms", pct(m.network ? m.network->delay_bwd_ms : m.delay_bwd_ms)},
+      {"safe_hold_s",
+       "{\"master\": " + num(m.safe_hold_s_master) + ", \"slave\": " + num(m.safe_hold_s_slave) + "}"},
+      {"safe_hold_entries", "{\"master\": " + std::to_string(m.safe_hold_entries_master) +
+                                ", \"slave\": " + std::to_string(m.safe_hold_entries_slave) + "}"},
+      {"limit_steps", "{\"torque\": " + std::to_string(m.torque_limit_steps) +
+                          ", \"velocity\": " + std::to_string(m.velocity_limit_steps) +
+                          ", \"position\": " + std::to_string(m.position_limit_steps) + "}"},
+      {"max_torque_step_nm", num(m.max_torque_step_nm)},
   };
   if (m.network) {
     const NetworkMetrics& n = *m.network;

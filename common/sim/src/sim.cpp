@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "teleop/control/side_controller.hpp"
+#include "teleop/control/supervisor.hpp"
 #include "teleop/dynamics/plant.hpp"
 #include "teleop/netem/delay_model.hpp"
 #include "teleop/recording/recording.hpp"
@@ -37,6 +38,11 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
   ctrl_m.configure(sc.controller, sc.master.aftc, sc.master.ftc, arm_params<N>(sc.master.nominal),
                    h);
   ctrl_s.configure(sc.controller, sc.slave.aftc, sc.slave.ftc, arm_params<N>(sc.slave.nominal), h);
+  control::Supervisor<N> sup_m, sup_s;  // watchdog, safe hold and limits, as on the wire
+  sup_m.configure(config::safety_for(sc, true), sc.master.limits, arm_params<N>(sc.master.nominal),
+                  true, h);
+  sup_s.configure(config::safety_for(sc, false), sc.slave.limits, arm_params<N>(sc.slave.nominal),
+                  false, h);
 
   const dynamics::Integrator integ = integrator(sc.simulation.integrator);
   dynamics::Plant<N> plant_m(arm_params<N>(sc.master.plant), disturbance<N>(sc.master), integ);
@@ -49,7 +55,7 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
   init_s.q = plant_s.q();
   const netem::LinkConfig& link_fwd = sc.network.forward.link;
   const netem::LinkConfig& link_bwd = sc.network.backward.link;
-  const double max_fwd = max_delay_s(link_fwd), max_bwd = max_delay_s(link_bwd);
+  const double max_fwd = netem::max_delay_s(link_fwd), max_bwd = netem::max_delay_s(link_bwd);
   const bool packet = sc.network.channel == config::ChannelSemantics::kPacket;
   // Paper semantics: the delay model read at the receiver's time. Packet semantics: each sample
   // its own fate at send time, exactly what the shim does on the wire.
@@ -102,17 +108,22 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
     const double t = static_cast<double>(k) * h;
     const std::uint64_t idx = static_cast<std::uint64_t>(k);
     double dTm, dTs;  // master -> slave, slave -> master
+    double age_m, age_s;  // the watchdogs' ages of the data in use (master's, slave's)
     Sample<N> from_s, from_m;
     if (packet) {
       from_s = pk_to_master.receive(t);
       from_m = pk_to_slave.receive(t);
       dTm = pk_to_slave.age_s(t);
       dTs = pk_to_master.age_s(t);
+      age_m = pk_to_master.data_age_s(t);
+      age_s = pk_to_slave.data_age_s(t);
     } else {
       dTm = delay_fwd.delay_s(idx, t);
       dTs = delay_bwd.delay_s(idx, t);
       from_s = to_master.read(k, dTs);
       from_m = to_slave.read(k, dTm);
+      age_m = dTs;
+      age_s = dTm;
     }
 
     in_m.q = plant_m.q();
@@ -127,8 +138,9 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
     in_s.q_remote = from_m.q;
     in_s.dq_remote = from_m.dq;
     in_s.ddq_remote = from_m.ddq;
-    ctrl_m.update(in_m, out_m);
-    ctrl_s.update(in_s, out_s);
+    Vec<N> tau_m, tau_s;
+    sup_m.update(ctrl_m, in_m, age_m, false, out_m, tau_m);
+    sup_s.update(ctrl_s, in_s, age_s, false, out_s, tau_s);
 
     const Vec<N> fh = op.torque(t, plant_m.q(), plant_m.dq());
     const Vec<N> fe_joint = env.joint_torque(t);
@@ -140,8 +152,8 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
     copy<N>(plant_m.dq(), rec.dqm);
     copy<N>(plant_s.dq(), rec.dqs);
 
-    plant_m.step(t, h, out_m.F + fh, dynamics::Contact{});
-    plant_s.step(t, h, out_s.F + fe_joint, contact);
+    plant_m.step(t, h, tau_m + fh, dynamics::Contact{});
+    plant_s.step(t, h, tau_s + fe_joint, contact);
 
     Sample<N> sm, ss;
     sm.q = in_m.q;
@@ -166,14 +178,18 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
     copy<N>(out_s.de, rec.des);
     copy<N>(out_m.S, rec.sm);
     copy<N>(out_s.S, rec.ss);
-    copy<N>(out_m.F, rec.fm);
-    copy<N>(out_s.F, rec.fs);
+    copy<N>(tau_m, rec.fm);  // what acted: after the safe hold and the limits
+    copy<N>(tau_s, rec.fs);
     copy<N>(fh, rec.fh);
     copy<N>(Vec<N>(fe_joint + plant_s.contact_torque()), rec.fe);
     rec.dtm = dTm;
     rec.dts = dTs;
     rec.wm_norm = ctrl_m.weight_norm();
     rec.ws_norm = ctrl_s.weight_norm();
+    rec.mode_m = static_cast<int>(sup_m.mode());
+    rec.mode_s = static_cast<int>(sup_s.mode());
+    rec.limits_m = sup_m.limit_flags();
+    rec.limits_s = sup_s.limit_flags();
     writer.write(rec);
     csv.add(rec);
     metrics.add(rec);

@@ -3,6 +3,9 @@
 
 #include <fastrtps/utils/IPLocator.h>
 
+#include <time.h>
+
+#include <cmath>
 #include <condition_variable>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -104,6 +107,8 @@ struct Endpoint::Impl : dds::DataReaderListener {
   std::atomic<std::int64_t> offset_ns{0}, round_trip_ns{0}, bound_ns{0};
   std::atomic<bool> writer_matched{false}, reader_matched{false};
   std::atomic<bool> clock_valid{false};
+  std::atomic<bool> deadline_flag{false}, liveliness_flag{false};
+  std::atomic<std::uint64_t> deadline_missed{0}, liveliness_lost{0};
   std::atomic<std::uint64_t> clock_samples{0};
 
   std::mutex mu;
@@ -146,6 +151,8 @@ struct Endpoint::Impl : dds::DataReaderListener {
     dds::SampleInfo info;
     while (reader->take_next_sample(&js, &info) == ReturnCode_t::RETCODE_OK) {
       const std::int64_t t_recv = clock.now_ns();
+      timespec mono{};
+      clock_gettime(CLOCK_MONOTONIC, &mono);
       if (!info.valid_data) continue;
       received.fetch_add(1, std::memory_order_relaxed);
       StateSample s;
@@ -162,6 +169,7 @@ struct Endpoint::Impl : dds::DataReaderListener {
         s.tau[k] = js.tau()[k];
       }
       s.t_recv_ns = t_recv;
+      s.t_recv_mono_ns = static_cast<std::int64_t>(mono.tv_sec) * 1000000000 + mono.tv_nsec;
       s.writer_sn = info.sample_identity.sequence_number().to64long();
       const std::int64_t offset = sync.offset_ns();
       const Reject r = check_sample(s, opt.limits, have_last, last_seq, offset);
@@ -183,7 +191,23 @@ struct Endpoint::Impl : dds::DataReaderListener {
       clock_samples.store(est.samples, std::memory_order_relaxed);
       accepted.fetch_add(1, std::memory_order_relaxed);
       inbox.write(s);
+      deadline_flag.store(false, std::memory_order_relaxed);
     }
+  }
+
+  void on_requested_deadline_missed(dds::DataReader* reader,
+                                    const dds::RequestedDeadlineMissedStatus&) override {
+    if (is_session(reader)) return;
+    deadline_flag.store(true, std::memory_order_relaxed);
+    deadline_missed.fetch_add(1, std::memory_order_relaxed);
+  }
+
+  void on_liveliness_changed(dds::DataReader* reader,
+                             const dds::LivelinessChangedStatus& st) override {
+    if (is_session(reader)) return;
+    if (st.not_alive_count_change > 0) liveliness_lost.fetch_add(1, std::memory_order_relaxed);
+    liveliness_flag.store(st.alive_count == 0 && st.not_alive_count > 0,
+                          std::memory_order_relaxed);
   }
 
   void on_subscription_matched(dds::DataReader* reader,
@@ -220,6 +244,7 @@ Endpoint::Endpoint(const EndpointOptions& options, const SessionDigest& mine)
     pq.wire_protocol().builtin.initialPeersList.push_back(loc);
   }
   m.shim->attach(pq);  // UDPv4 only, through the shim; no shared memory
+  apply_security(options.security, to_string(options.side), pq);
   m.participant =
       require(dds::DomainParticipantFactory::get_instance()->create_participant(options.domain, pq),
               "create_participant");
@@ -252,11 +277,26 @@ Endpoint::Endpoint(const EndpointOptions& options, const SessionDigest& mine)
   wq.history().kind = dds::KEEP_LAST_HISTORY_QOS;
   wq.history().depth = 1;
   wq.data_sharing().off();
+  auto duration = [](double s) {
+    return eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(std::floor(s)),
+                                          static_cast<std::uint32_t>((s - std::floor(s)) * 1e9));
+  };
+  if (options.deadline_out_s > 0) {
+    wq.deadline().period = duration(options.deadline_out_s);
+    wq.liveliness().kind = dds::AUTOMATIC_LIVELINESS_QOS;
+    wq.liveliness().lease_duration = duration(options.deadline_out_s);
+    wq.liveliness().announcement_period = duration(options.deadline_out_s / 4);
+  }
   dds::DataReaderQos rq = dds::DATAREADER_QOS_DEFAULT;
   rq.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
   rq.history().kind = dds::KEEP_LAST_HISTORY_QOS;
   rq.history().depth = 1;
   rq.data_sharing().off();
+  if (options.deadline_in_s > 0) {
+    rq.deadline().period = duration(options.deadline_in_s);
+    rq.liveliness().kind = dds::AUTOMATIC_LIVELINESS_QOS;
+    rq.liveliness().lease_duration = duration(options.deadline_in_s);
+  }
   m.state_writer =
       require(pub->create_datawriter(own, wq, &m.writer_listener), "create_datawriter (state)");
   m.state_reader = require(sub->create_datareader(remote, rq, &m), "create_datareader (state)");
@@ -295,7 +335,7 @@ std::optional<SessionDigest> Endpoint::wait_for_peer(std::chrono::milliseconds t
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   std::unique_lock<std::mutex> lock(m.mu);
   while (!stop.load()) {
-    if (m.peer && (!with_start || m.peer->start_unix_ns != 0)) return m.peer;
+    if (m.peer && (!with_start || m.peer->start_unix_ns > 0)) return m.peer;
     if (m.cv.wait_until(lock, std::min(deadline, std::chrono::steady_clock::now() +
                                                      std::chrono::milliseconds(100))) ==
             std::cv_status::timeout &&
@@ -306,7 +346,7 @@ std::optional<SessionDigest> Endpoint::wait_for_peer(std::chrono::milliseconds t
   return std::nullopt;
 }
 
-void Endpoint::flush_session(std::chrono::milliseconds timeout) {
+bool Endpoint::flush_session(std::chrono::milliseconds timeout) {
   Impl& m = *impl_;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   dds::PublicationMatchedStatus st;
@@ -318,11 +358,23 @@ void Endpoint::flush_session(std::chrono::milliseconds timeout) {
   }
   const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(
       deadline - std::chrono::steady_clock::now());
-  if (left.count() > 0) {
-    m.session_writer->wait_for_acknowledgments(
-        eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(left.count() / 1000000000),
-                                       static_cast<std::uint32_t>(left.count() % 1000000000)));
+  if (left.count() <= 0) return false;
+  return m.session_writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(
+             static_cast<std::int32_t>(left.count() / 1000000000),
+             static_cast<std::uint32_t>(left.count() % 1000000000))) == ReturnCode_t::RETCODE_OK;
+}
+
+bool Endpoint::wait_for_peer_start(std::int64_t start_unix_ns, std::chrono::milliseconds timeout,
+                                   const std::atomic<bool>& stop) {
+  Impl& m = *impl_;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  std::unique_lock<std::mutex> lock(m.mu);
+  while (!stop.load() && std::chrono::steady_clock::now() < deadline) {
+    if (m.peer && m.peer->start_unix_ns == start_unix_ns) return true;
+    m.cv.wait_until(lock, std::min(deadline, std::chrono::steady_clock::now() +
+                                                 std::chrono::milliseconds(20)));
   }
+  return false;
 }
 
 bool Endpoint::wait_matched(std::chrono::milliseconds timeout, const std::atomic<bool>& stop) {
@@ -361,6 +413,8 @@ EndpointCounters Endpoint::counters() const noexcept {
   c.received = impl_->received.load();
   c.accepted = impl_->accepted.load();
   for (std::size_t k = 0; k < c.rejected.size(); ++k) c.rejected[k] = impl_->rejected[k].load();
+  c.deadline_missed = impl_->deadline_missed.load();
+  c.liveliness_lost = impl_->liveliness_lost.load();
   return c;
 }
 
@@ -377,5 +431,9 @@ ClockSyncEstimate Endpoint::clock_estimate() const noexcept {
 const RealtimeClock& Endpoint::clock() const noexcept { return impl_->clock; }
 netem::Shim& Endpoint::shim() noexcept { return *impl_->shim; }
 bool Endpoint::peer_alive() const noexcept { return impl_->reader_matched.load(); }
+bool Endpoint::peer_lost() const noexcept {
+  return impl_->deadline_flag.load(std::memory_order_relaxed) ||
+         impl_->liveliness_flag.load(std::memory_order_relaxed);
+}
 
 }  // namespace teleop::transport

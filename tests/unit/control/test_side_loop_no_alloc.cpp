@@ -1,5 +1,6 @@
 // The networked side's control step allocates nothing and takes no lock: SideLoop::step, the
-// mailbox read, the queue pushes and the semaphore post the control thread does each period.
+// mailbox read, the queue pushes and the semaphore post the control thread does each period,
+// through the safe hold, the return from it and the limits too.
 #include <gtest/gtest.h>
 #include <semaphore.h>
 
@@ -13,8 +14,14 @@ namespace {
 
 template <int N>
 void step_allocates_nothing(const char* file, bool master) {
-  const config::Scenario sc =
+  config::Scenario sc =
       config::load_scenario(std::string(TELEOP_SOURCE_DIR "/deploy/scenarios/") + file);
+  sc.safety.watchdog_age_s = 0.2;  // the gap below (1.0-1.8 s) is a hold and a return
+  config::SideConfig& own = master ? sc.master : sc.slave;
+  own.limits.torque_nm.assign(N, 5.0);
+  own.limits.velocity_rad_s.assign(N, 0.5);
+  own.limits.position_min_rad.assign(N, -0.1);
+  own.limits.position_max_rad.assign(N, 0.1);
   SideLoop<N> loop;
   loop.configure(sc, master);
   transport::Mailbox<transport::StateSample> inbox;
@@ -25,14 +32,20 @@ void step_allocates_nothing(const char* file, bool master) {
   transport::StateSample remote, out, popped;
   remote.dof = N;
   StepLog log, log_out;
+  int holds = 0, limited = 0;
   testing::AllocationScope scope;
   for (std::int64_t k = 0; k < 3000; ++k) {
-    if (k % 7 == 0) {  // a remote sample now and then, as the DDS listener would write it
+    const std::int64_t now_ns = k * 1'000'000;
+    if (k % 7 == 0 && (k < 1000 || k > 1800)) {  // now and then, as the DDS listener writes
       remote.seq = static_cast<std::uint64_t>(k);
       remote.q[0] = 0.001 * static_cast<double>(k);
+      remote.t_recv_mono_ns = now_ns;
+      remote.delay_est_ns = 50'000'000;
       inbox.write(remote);
     }
-    loop.step(k, inbox, out, log);
+    loop.step(k, now_ns, k == 2500, inbox, out, log);
+    holds += log.mode == control::SafetyMode::kHold;
+    limited |= log.limit_flags;
     if (pub_q.push(out)) sem_post(&sem);
     log_q.push(log);
     pub_q.pop(&popped, 1);  // the other threads' side, to keep the queues from filling
@@ -41,6 +54,8 @@ void step_allocates_nothing(const char* file, bool master) {
   }
   EXPECT_EQ(scope.count(), 0u) << file << (master ? " master" : " slave");
   EXPECT_TRUE(std::isfinite(out.tau[0]));
+  EXPECT_GT(holds, 500) << "the gap and the DDS report should have held";
+  EXPECT_NE(limited, 0) << "the tight limits should have acted";
   sem_destroy(&sem);
 }
 

@@ -2,6 +2,7 @@
 // duplication, an outage window and the reorder switch, shared by the shim and the simulator.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -107,6 +108,21 @@ struct LinkConfig {
   /// "outage.duration_s", "reorder". Not real-time safe (allocates).
   void validate(Problems& problems) const;
 };
+
+/// The largest delay a link can produce [s] (for sizing buffers).
+inline double max_delay_s(const LinkConfig& l) {
+  if (!l.trace.empty()) {
+    double m = 0.0;
+    for (const TraceRow& r : l.trace) m = std::max(m, r.drop ? 0.0 : r.delay_s);
+    return m;
+  }
+  if (!l.regimes.empty()) {
+    double m = 0.0;
+    for (const RegimeConfig& r : l.regimes) m = std::max(m, r.delay.max_s);
+    return m;
+  }
+  return l.delay.max_s;
+}
 
 /// "fifo", "independent"; "unknown" for an invalid value.
 const char* to_string(ReorderMode mode) noexcept;

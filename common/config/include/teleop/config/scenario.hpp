@@ -8,6 +8,7 @@
 
 #include "teleop/control/controller_io.hpp"
 #include "teleop/control/params.hpp"
+#include "teleop/control/supervisor.hpp"
 #include "teleop/netem/delay_model.hpp"
 #include "teleop/netem/link.hpp"
 
@@ -36,6 +37,7 @@ struct SideConfig {
   std::vector<Sinusoid> disturbance_nm;  ///< one per joint, or empty
   control::AftcParams aftc;
   control::FtcParams ftc;
+  control::LimitParams limits;  ///< enforced after the controller; empty lists = off
 };
 
 /// A time window [t_start_s, t_end_s]; with `window_time` its sinusoids see t - t_start_s.
@@ -103,6 +105,12 @@ struct MetricsConfig {
   double late_from_s = 10.0, settle_tol_rad = 0.02, bound_limit = 1e6;
 };
 
+/// DDS-Security: the credentials of deploy/security/make-pki.sh.
+struct SecurityConfig {
+  bool enabled = false;
+  std::string dir;  ///< resolved against the scenario file's directory
+};
+
 struct Scenario {
   std::string name;
   int dof = 2;
@@ -113,11 +121,17 @@ struct Scenario {
   EnvironmentConfig environment;
   NetworkConfig network;
   MetricsConfig metrics;
+  control::SafetyParams safety;  ///< watchdog_age_s 0 = auto (see safety_for)
+  SecurityConfig security;
   std::string source_path;  ///< the file it came from
   std::string text;         ///< the file's text, canonical form (goes into recordings)
 };
 
 const char* to_string(ControllerKind kind) noexcept;
+
+/// One side's safety settings, the automatic watchdog age resolved: the incoming link's largest
+/// delay plus 0.5 s (the master receives the backward link, the slave the forward one).
+control::SafetyParams safety_for(const Scenario& sc, bool master);
 /// "aftc" or "ftc" -> kind; false on anything else.
 bool parse_controller(const std::string& text, ControllerKind& kind) noexcept;
 

@@ -32,6 +32,8 @@ struct StepRecord {
   // Networked sides only (zero in teleop-sim): the incoming direction's sample in use.
   double dt_est_s = 0.0, dt_true_s = 0.0, offset_est_s = 0.0, lateness_s = 0.0;
   std::int64_t remote_seq = -1;
+  // The safety layer (control::SafetyMode and LimitBit values) of each side.
+  int mode_m = 0, mode_s = 0, limits_m = 0, limits_s = 0;
   /// Sizes every vector to dof (zeros).
   void resize(int dof);
 };

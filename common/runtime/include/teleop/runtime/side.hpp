@@ -9,6 +9,7 @@
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/transport/endpoint.hpp"
+#include "teleop/transport/security.hpp"
 
 namespace teleop::runtime {
 
@@ -25,6 +26,7 @@ struct SideOptions {
   double start_delay_s = 1.0;    ///< the master schedules the common start this far ahead
   bool quiet = false;
   bool try_realtime = true;                 ///< SCHED_FIFO and mlockall (a failure is a warning)
+  transport::SecurityOptions security;      ///< DDS-Security (scenario `security`, --security-dir)
   const std::atomic<bool>* stop = nullptr;  ///< set by SIGINT/SIGTERM
 };
 

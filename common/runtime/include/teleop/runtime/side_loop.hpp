@@ -7,6 +7,7 @@
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/control/side_controller.hpp"
+#include "teleop/control/supervisor.hpp"
 #include "teleop/dynamics/plant.hpp"
 #include "teleop/scenario/external.hpp"
 #include "teleop/transport/mailbox.hpp"
@@ -28,6 +29,9 @@ struct StepLog {
   bool have_remote = false;      ///< false until the first remote sample arrived
   bool new_remote = false;       ///< a sample arrived since the previous step
   double w_norm = 0.0;
+  double age_s = 0.0;            ///< the watchdog's age of the remote sample in use
+  control::SafetyMode mode = control::SafetyMode::kNormal;
+  std::uint8_t limit_flags = 0;  ///< control::LimitBit
 };
 
 template <int N>
@@ -37,19 +41,24 @@ class SideLoop {
   /// ConfigError). The remote side's initial state stands in until its first sample.
   void configure(const config::Scenario& sc, bool master);
 
-  /// One control step k (t = k h). Reads the newest remote sample from `inbox`, computes the
-  /// torque, integrates the plant over h, fills the state to publish and the log record.
+  /// One control step k (t = k h) at `now_mono_ns` (CLOCK_MONOTONIC). Reads the newest remote
+  /// sample from `inbox`, computes the torque (controller, then the supervisor's watchdog, safe
+  /// hold and limits; `peer_lost` is DDS's deadline/liveliness verdict), integrates the plant
+  /// over h, fills the state to publish and the log record.
   /// Real-time safe: noexcept, no allocation, no lock.
-  void step(std::int64_t k, transport::Mailbox<transport::StateSample>& inbox,
-            transport::StateSample& out, StepLog& log) noexcept;
+  void step(std::int64_t k, std::int64_t now_mono_ns, bool peer_lost,
+            transport::Mailbox<transport::StateSample>& inbox, transport::StateSample& out,
+            StepLog& log) noexcept;
 
   double step_s() const noexcept { return h_; }
   const Vec<N>& q() const noexcept { return plant_.q(); }
+  const control::Supervisor<N>& supervisor() const noexcept { return sup_; }
 
  private:
   bool master_ = true;
   double h_ = 0.001;
   control::SideController<N> ctrl_;
+  control::Supervisor<N> sup_;
   dynamics::Plant<N> plant_;
   scenario::Operator<N> op_;
   scenario::Environment<N> env_;
@@ -57,6 +66,7 @@ class SideLoop {
   bool have_remote_ = false;
   control::ControllerInput<N> in_;
   control::ControllerOutput<N> out_;
+  Vec<N> tau_ = Vec<N>::Zero();
 };
 
 }  // namespace teleop::runtime

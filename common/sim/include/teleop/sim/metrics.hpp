@@ -39,6 +39,12 @@ struct Metrics {
   std::size_t steps = 0;
   Percentiles delay_fwd_ms, delay_bwd_ms;  ///< dT_m and dT_s as applied
   std::optional<NetworkMetrics> network;   ///< networked runs only; replaces the delays above
+  // The safety layer (issue 5): time in the safe hold and how often it began, per side; steps on
+  // which a limit acted (both sides); the largest torque change between two steps (both sides).
+  double safe_hold_s_master = 0.0, safe_hold_s_slave = 0.0;
+  std::size_t safe_hold_entries_master = 0, safe_hold_entries_slave = 0;
+  std::size_t torque_limit_steps = 0, velocity_limit_steps = 0, position_limit_steps = 0;
+  double max_torque_step_nm = 0.0;
 };
 
 Percentiles percentiles(std::vector<double> values);
@@ -51,6 +57,8 @@ class MetricsAccumulator {
   MetricsAccumulator(std::string controller, const MetricsSettings& settings);
   void add(const recording::StepRecord& step);
   Metrics finish() const;
+  /// Commits memory for `steps` steps up front (resident from now on; no growth while adding).
+  void commit(std::size_t steps);
 
  private:
   std::string controller_;
@@ -60,6 +68,10 @@ class MetricsAccumulator {
   bool bounded_ = true, violated_ = false;
   double settle_t_ = 0.0;
   std::vector<double> prev_fm_, prev_fs_;
+  int prev_mode_m_ = 0, prev_mode_s_ = 0;
+  std::size_t hold_m_ = 0, hold_s_ = 0, entries_m_ = 0, entries_s_ = 0;
+  std::size_t lim_torque_ = 0, lim_velocity_ = 0, lim_position_ = 0;
+  double max_step_ = 0.0;
   std::vector<double> dtm_, dts_;
 };
 

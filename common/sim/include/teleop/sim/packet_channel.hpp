@@ -54,6 +54,9 @@ class PacketChannel {
   /// Age of the held sample at t (t minus its send time): the delay the controller sees; 0 before
   /// the first arrival.
   double age_s(double t) const noexcept { return newest_seq_ < 0 ? 0.0 : t - newest_t_send_; }
+  /// The watchdog's age: as age_s, but before the first arrival the initial stand-in counts as
+  /// sent at t = 0.
+  double data_age_s(double t) const noexcept { return newest_seq_ < 0 ? t : t - newest_t_send_; }
 
  private:
   struct InFlight {
@@ -75,20 +78,5 @@ class PacketChannel {
   long newest_seq_ = -1;
   double newest_t_send_ = 0.0;
 };
-
-/// The largest delay a link can produce [s] (for sizing buffers).
-inline double max_delay_s(const netem::LinkConfig& l) {
-  if (!l.trace.empty()) {
-    double m = 0.0;
-    for (const netem::TraceRow& r : l.trace) m = std::max(m, r.drop ? 0.0 : r.delay_s);
-    return m;
-  }
-  if (!l.regimes.empty()) {
-    double m = 0.0;
-    for (const netem::RegimeConfig& r : l.regimes) m = std::max(m, r.delay.max_s);
-    return m;
-  }
-  return l.delay.max_s;
-}
 
 }  // namespace teleop::sim

@@ -17,6 +17,7 @@
 #include "teleop/transport/clock_sync.hpp"
 #include "teleop/transport/mailbox.hpp"
 #include "teleop/transport/sample.hpp"
+#include "teleop/transport/security.hpp"
 
 namespace teleop::transport {
 
@@ -31,7 +32,9 @@ struct SessionDigest {
   std::uint64_t scenario_hash = 0;
   std::string scenario_name;
   std::string software_version;
-  std::int64_t start_unix_ns = 0;  ///< the master's proposed loop start (0 from the slave)
+  /// The session's loop start (CLOCK_REALTIME): 0 not yet known, -1 (slave) ready for the
+  /// master's proposal, > 0 the agreed start (a restarted side rejoins at it).
+  std::int64_t start_unix_ns = 0;
 };
 
 struct EndpointOptions {
@@ -43,12 +46,18 @@ struct EndpointOptions {
   SampleLimits limits;
   ClockSyncOptions clock;
   std::int64_t inject_clock_offset_ns = 0;  ///< shifts this process's stamps (tests)
+  SecurityOptions security;                 ///< DDS-Security (off: isolated by domain id only)
+  /// DDS deadline and liveliness (AUTOMATIC lease) periods [s] of the state topics; 0 = off.
+  /// `in` is requested by this side's reader (its watchdog age), `out` offered by its writer
+  /// (the other side's watchdog age: an offer must not be longer than the request).
+  double deadline_in_s = 0.0, deadline_out_s = 0.0;
 };
 
 /// Counters the status line and metrics.json show.
 struct EndpointCounters {
   std::uint64_t received = 0, accepted = 0;
   std::array<std::uint64_t, kRejectKinds> rejected{};
+  std::uint64_t deadline_missed = 0, liveliness_lost = 0;  ///< DDS reports on the state reader
   std::uint64_t rejected_total() const noexcept;
 };
 
@@ -65,11 +74,16 @@ class Endpoint {
   std::optional<SessionDigest> wait_for_peer(std::chrono::milliseconds timeout,
                                              const std::atomic<bool>& stop,
                                              bool with_start = false);
+  /// Waits until the other side's digest carries `start_unix_ns` (it adopted this side's
+  /// proposed start). False on timeout or stop.
+  bool wait_for_peer_start(std::int64_t start_unix_ns, std::chrono::milliseconds timeout,
+                           const std::atomic<bool>& stop);
   /// Waits until the state writer and reader are matched with the other side's, both ways.
   bool wait_matched(std::chrono::milliseconds timeout, const std::atomic<bool>& stop);
   /// Waits (bounded) until the other side has acknowledged this side's digest, so that it learns
   /// why this side leaves (a refused mismatch).
-  void flush_session(std::chrono::milliseconds timeout);
+  /// True if it was acknowledged within the timeout.
+  bool flush_session(std::chrono::milliseconds timeout);
   /// Re-publishes this side's digest (e.g. with the agreed start time).
   void update_session(const SessionDigest& mine);
 
@@ -85,6 +99,9 @@ class Endpoint {
   netem::Shim& shim() noexcept;
   /// Whether the remote state writer is currently matched (false after the peer died).
   bool peer_alive() const noexcept;
+  /// DDS's verdict for the watchdog: the requested deadline was missed since the last accepted
+  /// sample, or the remote writer's liveliness is lost. Real-time safe (one atomic load).
+  bool peer_lost() const noexcept;
 
   struct Impl;
 

@@ -1,0 +1,222 @@
+// The safety layer: watchdog, safe hold, smooth return and limits (issue 5), on a simulated slave
+// arm in closed loop with the real AFTC and plant.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "teleop/control/supervisor.hpp"
+#include "teleop/dynamics/plant.hpp"
+
+namespace teleop::control {
+namespace {
+
+dynamics::ArmParams<2> arm(double m1, double m2) {
+  dynamics::ArmParams<2> p;
+  p.mass_kg = {m1, m2};
+  p.length_m = {1.0, 2.0};
+  return p;
+}
+
+// A slave arm (true masses 1.3/1.2, nominal 1/1 as in Case 1) tracking a master that sits at
+// q_master; `fresh(k)` says whether step k sees a fresh sample.
+struct Loop {
+  SideController<2> ctrl;
+  Supervisor<2> sup;
+  dynamics::Plant<2> plant{arm(1.3, 1.2), dynamics::Disturbance<2>{},
+                           dynamics::Integrator::kRk4};
+  ControllerInput<2> in;
+  ControllerOutput<2> out;
+  Vec<2> tau = Vec<2>::Zero(), prev = Vec<2>::Zero();
+  double max_step_in_transition = 0.0;
+  const double h = 0.001;
+
+  explicit Loop(SafetyParams sp = {}, LimitParams lim = {}, bool master = false) {
+    ctrl.configure(ControllerKind::kAftc, AftcParams{}, FtcParams{}, arm(1.0, 1.0), h);
+    sup.configure(sp, lim, arm(1.0, 1.0), master, h);
+    plant.set_state(Vec<2>(0.3, -0.2), Vec<2>::Zero());
+  }
+
+  void step(double t, const Vec<2>& q_remote, double age_s, bool peer_lost = false) {
+    in.q = plant.q();
+    in.dq = plant.dq();
+    in.ddq = plant.ddq();
+    in.q_remote = q_remote;
+    in.dq_remote.setZero();
+    in.ddq_remote.setZero();
+    const SafetyMode before = sup.mode();
+    sup.update(ctrl, in, age_s, peer_lost, out, tau);
+    if (before != SafetyMode::kNormal || sup.mode() != SafetyMode::kNormal)
+      max_step_in_transition = std::max(max_step_in_transition, (tau - prev).cwiseAbs().maxCoeff());
+    prev = tau;
+    plant.step(t, h, tau, dynamics::Contact{});
+  }
+};
+
+TEST(Supervisor, FreshDataLeavesTheControllerUntouched) {
+  Loop l;
+  SideController<2> ref;
+  ref.configure(ControllerKind::kAftc, AftcParams{}, FtcParams{}, arm(1.0, 1.0), l.h);
+  ControllerOutput<2> ref_out;
+  for (int k = 0; k < 3000; ++k) {
+    l.step(k * l.h, Vec<2>(0.5, 0.5), 0.6);
+    ref.update(l.in, ref_out);
+    ASSERT_EQ(l.tau, ref_out.F) << "step " << k;
+    ASSERT_EQ(l.sup.mode(), SafetyMode::kNormal);
+  }
+  EXPECT_EQ(l.sup.counters().hold_entries, 0u);
+}
+
+TEST(Supervisor, StaleDataHoldsTheSlaveWhereItStoodAndFreezesAdaptation) {
+  SafetyParams sp;
+  sp.watchdog_age_s = 1.0;
+  Loop l(sp);
+  const Vec<2> qm(0.5, 0.5);
+  int k = 0;
+  for (; k < 5000; ++k) l.step(k * l.h, qm, 0.4);  // tracking
+  // The master goes silent: the age of its last sample grows past 1 s, then keeps growing.
+  double age = 0.4;
+  Vec<2> q_stop = Vec<2>::Zero();
+  double w_before = 0.0;
+  for (int j = 0; j < 6000; ++j, ++k) {
+    age += l.h;
+    l.step(k * l.h, qm, age);
+    if (l.sup.counters().hold_steps == 1) {
+      q_stop = l.plant.q();
+      w_before = l.ctrl.weight_norm();
+    }
+  }
+  EXPECT_EQ(l.sup.mode(), SafetyMode::kHold);
+  EXPECT_EQ(l.sup.counters().hold_entries, 1u);
+  EXPECT_NEAR(static_cast<double>(l.sup.counters().hold_steps) * l.h, 6.0 - 0.6, 0.01);
+  EXPECT_EQ(l.ctrl.weight_norm(), w_before) << "the adaptive law must not integrate stale data";
+  // Holding: near where it stopped (nominal gravity and the spring leave a small droop), at rest.
+  const double drift = (l.plant.q() - q_stop).cwiseAbs().maxCoeff();
+  std::printf("hold: drift %.4f rad, |dq| %.2e rad/s, max torque step %.3f N m\n", drift,
+              l.plant.dq().cwiseAbs().maxCoeff(), l.max_step_in_transition);
+  EXPECT_LT(drift, 0.1);
+  EXPECT_LT(l.plant.dq().cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_LE(l.max_step_in_transition, sp.max_torque_step_nm + 1e-12);
+}
+
+TEST(Supervisor, LeavesTheHoldSmoothlyAndOnlyAfterFreshDataPersists) {
+  SafetyParams sp;
+  sp.watchdog_age_s = 1.0;
+  Loop l(sp);
+  int k = 0;
+  for (; k < 3000; ++k) l.step(k * l.h, Vec<2>(0.5, 0.5), 0.4);
+  for (int j = 0; j < 3000; ++j, ++k) l.step(k * l.h, Vec<2>(0.5, 0.5), 2.0);
+  ASSERT_EQ(l.sup.mode(), SafetyMode::kHold);
+  // One fresh sample among stale ones is not enough to leave.
+  l.step(k * l.h, Vec<2>(0.5, 0.5), 0.4), ++k;
+  for (int j = 0; j < 50; ++j, ++k) l.step(k * l.h, Vec<2>(0.5, 0.5), 2.0);
+  EXPECT_EQ(l.sup.mode(), SafetyMode::kHold);
+  // The master returns somewhere else (1.2, -0.4): a large error, hence a large AFTC torque.
+  int resumed_at = -1, normal_at = -1;
+  const double err0 = (l.plant.q() - Vec<2>(1.2, -0.4)).cwiseAbs().maxCoeff();
+  for (int j = 0; j < 10000; ++j, ++k) {
+    l.step(k * l.h, Vec<2>(1.2, -0.4), 0.4);
+    if (resumed_at < 0 && l.sup.mode() == SafetyMode::kResume) resumed_at = j;
+    if (resumed_at >= 0 && normal_at < 0 && l.sup.mode() == SafetyMode::kNormal) normal_at = j;
+  }
+  std::printf("return: resume after %d steps, normal after %d, max torque step %.3f N m\n",
+              resumed_at, normal_at, l.max_step_in_transition);
+  EXPECT_EQ(resumed_at, 100);  // resume_after_s = 0.1 s of fresh data: the 101st fresh step
+  EXPECT_EQ(normal_at - resumed_at, 500);  // ramp_s = 0.5 s
+  EXPECT_LE(l.max_step_in_transition, sp.max_torque_step_nm + 1e-12);
+  EXPECT_EQ(l.sup.counters().resumes, 1u);
+  // Back in normal control, pulled towards the new master position (the paper-literal AFTC,
+  // without gravity feed-forward, keeps an offset against a master that does not move itself).
+  EXPECT_LT((l.plant.q() - Vec<2>(1.2, -0.4)).cwiseAbs().maxCoeff(), 0.5 * err0);
+  EXPECT_EQ(l.tau, l.out.F) << "the slew has caught up: plain control again";
+}
+
+TEST(Supervisor, DdsPeerLostHoldsEvenWithYoungData) {
+  Loop l;
+  for (int k = 0; k < 100; ++k) l.step(k * l.h, Vec<2>(0.5, 0.5), 0.1, /*peer_lost=*/k >= 50);
+  EXPECT_EQ(l.sup.mode(), SafetyMode::kHold);
+  EXPECT_EQ(l.sup.counters().hold_steps, 50u);
+}
+
+TEST(Supervisor, DisabledNeverHolds) {
+  SafetyParams sp;
+  sp.enabled = false;
+  Loop l(sp);
+  for (int k = 0; k < 100; ++k) l.step(k * l.h, Vec<2>(0.5, 0.5), 100.0, true);
+  EXPECT_EQ(l.sup.counters().hold_steps, 0u);
+}
+
+TEST(Supervisor, MasterHoldIsDampingPlusNominalGravity) {
+  SafetyParams sp;
+  sp.watchdog_age_s = 0.5;
+  Loop l(sp, {}, /*master=*/true);
+  l.plant.set_state(Vec<2>(0.2, 0.1), Vec<2>(0.3, -0.4));
+  l.step(0.0, Vec<2>::Zero(), 5.0);  // first step: straight into the hold, no slew
+  const dynamics::PlanarArm<2> nominal(arm(1.0, 1.0));
+  const Vec<2> expect = nominal.gravity(Vec<2>(0.2, 0.1)) - sp.master_kd_nms_rad * Vec<2>(0.3, -0.4);
+  EXPECT_LT((l.tau - expect).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST(Supervisor, LimitsActAfterTheControllerAndAreCounted) {
+  LimitParams lim;
+  lim.torque_nm = {5.0, 5.0};
+  Loop l({}, lim);
+  for (int k = 0; k < 200; ++k) {
+    l.step(k * l.h, Vec<2>(1.5, 1.5), 0.3);
+    EXPECT_LE(l.tau.cwiseAbs().maxCoeff(), 5.0);
+  }
+  EXPECT_GT(l.sup.counters().torque_limit_steps, 0u);
+  EXPECT_NE(l.sup.limit_flags() & kTorqueLimit, 0);
+
+  // Velocity: a joint moving at 2 rad/s against a 1 rad/s limit gets no torque speeding it up.
+  LimitParams vel;
+  vel.velocity_rad_s = {1.0, 1.0};
+  Loop v({}, vel);
+  v.plant.set_state(Vec<2>(0.0, 0.0), Vec<2>(-2.0, 0.0));
+  v.step(0.0, Vec<2>(-3.0, 0.0), 0.3);  // falling, and the controller wants it further down
+  const dynamics::PlanarArm<2> nominal(arm(1.0, 1.0));
+  const Vec<2> g = nominal.gravity(Vec<2>::Zero());
+  EXPECT_NEAR(v.tau(0), g(0) - vel.brake_damping_nms_rad * (-2.0 + 1.0), 1e-12);
+  EXPECT_EQ(v.sup.counters().velocity_limit_steps, 1u);
+
+  // Position: past the upper bound, no torque further out than the wall's.
+  LimitParams pos;
+  pos.position_min_rad = {-0.5, -0.5};
+  pos.position_max_rad = {0.5, 0.5};
+  Loop p({}, pos);
+  p.plant.set_state(Vec<2>(0.6, 0.0), Vec<2>::Zero());
+  p.step(0.0, Vec<2>(1.5, 0.0), 0.3);
+  const Vec<2> g6 = nominal.gravity(Vec<2>(0.6, 0.0));
+  EXPECT_NEAR(p.tau(0), g6(0) - pos.wall_stiffness_nm_rad * 0.1, 1e-9);
+  EXPECT_EQ(p.sup.counters().position_limit_steps, 1u);
+  // And kept inside in closed loop: the slave never gets far past 0.5 although told to go to 1.5.
+  Loop c({}, pos);
+  double qmax = 0.0;
+  for (int k = 0; k < 5000; ++k) {
+    c.step(k * c.h, Vec<2>(1.5, 0.0), 0.3);
+    qmax = std::max(qmax, c.plant.q()(0));
+  }
+  std::printf("position wall: max q0 %.3f rad against a bound of 0.5\n", qmax);
+  EXPECT_LT(qmax, 0.6);
+}
+
+TEST(Supervisor, BadSettingsAreRejectedAtConfigure) {
+  SafetyParams sp;
+  sp.watchdog_age_s = -1;
+  sp.max_torque_step_nm = 0;
+  LimitParams lim;
+  lim.torque_nm = {1.0};  // dof 2
+  lim.position_min_rad = {1.0, 0.0};
+  lim.position_max_rad = {0.0, 1.0};
+  Supervisor<2> s;
+  try {
+    s.configure(sp, lim, arm(1, 1), false, 0.001);
+    FAIL() << "accepted";
+  } catch (const ConfigError& e) {
+    const std::string w = e.what();
+    for (const char* field : {"watchdog_age_s", "max_torque_step_nm", "torque_nm", "position_min_rad[0]"})
+      EXPECT_NE(w.find(field), std::string::npos) << field << " in " << w;
+  }
+}
+
+}  // namespace
+}  // namespace teleop::control
