@@ -1,11 +1,11 @@
 # The network-jitter stress suite (tests/stress/README.md), label "system".
 #
-# stress_ci_subset: tests/stress/run.sh --subset ci, 8 teleop-sim packet-mode cells of Case 1
+# stress_ci_subset: tests/stress/run.sh --subset ci, 9 teleop-sim packet-mode cells of Case 1
 #   (every delay model, loss 0-50 %, both reorder modes, both controllers; about 2 s in all). The
 #   script exits non-zero when a cell fails to run or an expectation fails: AFTC bounded at every
 #   loss rate up to 20 %, and with INDEPENDENT reorder a late RMS error of at most 0.03 rad. The
 #   table lands in ${CMAKE_BINARY_DIR}/test-out/stress/stress.md.
-# The full 80-cell matrix, the networked subset and the 10-minute soak are not in CI:
+# The full 96-cell matrix, the networked subset and the 10-minute soak are not in CI:
 #   `make stress`, `make soak`.
 add_test(NAME stress_ci_subset
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run.sh --subset ci --jobs 2

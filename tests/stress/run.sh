@@ -14,15 +14,16 @@ Runs Case 1 (deploy/scenarios/case1_free_motion.pbtxt) with its network block re
 teleop-sim run (channel: PACKET) per cell of the matrix
   delay model  constant 0.3 s | paper jitter | Pareto (scale 0.2 s, shape 2.5, max 2 s)
                | Markov regimes (0.1 s constant <-> paper jitter, mean dwell 1 s) | replayed trace
+               | paper jitter with a 3 s outage each way (forward at 12 s, backward at 18 s)
   loss         0 | 5 | 20 | 50 % (Bernoulli, both directions)
   reorder      INDEPENDENT | FIFO
   controller   AFTC | FTC
-(full: 5 x 4 x 2 x 2 = 80 cells; ci: 8 of them), and writes OUT/stress.md (Markdown table),
+(full: 6 x 4 x 2 x 2 = 96 cells; ci: 9 of them), and writes OUT/stress.md (Markdown table),
 OUT/stress.csv and OUT/stress.png (late RMS error per cell, one panel per loss rate).
 
   --build DIR     the build tree (default: build)
   --out DIR       output directory (default: out/stress); cells in OUT/cells/<cell>
-  --subset S      ci (8 cells) or full (80 cells; default)
+  --subset S      ci (9 cells) or full (96 cells; default)
   --networked     also run 3 cells as teleop-slave + teleop-master on 127.0.0.1 (sequentially,
                   each about duration + 5 s of wall time), rows marked "networked"
   --duration S    simulated (and networked) duration [s] (default: the scenario's, 30 s);
@@ -127,7 +128,7 @@ make_trace 12345 "0.15 0.3 0.5" "$trace_len" > "$out/traces/forward.csv"
 make_trace 67890 "0.1 0.25 0.4" "$trace_len" > "$out/traces/backward.csv"
 
 # --- the matrix --------------------------------------------------------------------------------------
-models=(constant paper pareto markov trace)
+models=(constant paper pareto markov trace outage)
 losses=(0 0.05 0.2 0.5)
 reorders=(INDEPENDENT FIFO)
 controllers=(aftc ftc)
@@ -145,7 +146,7 @@ else
   # Each model once, both controllers on the paper's jitter, every loss rate, both reorder modes.
   cells=("paper 0 INDEPENDENT aftc" "paper 0 INDEPENDENT ftc" "paper 0.2 INDEPENDENT aftc"
          "paper 0.5 INDEPENDENT aftc" "constant 0.2 FIFO ftc" "pareto 0.05 FIFO aftc"
-         "markov 0.2 INDEPENDENT aftc" "trace 0.05 INDEPENDENT aftc")
+         "markov 0.2 INDEPENDENT aftc" "trace 0.05 INDEPENDENT aftc" "outage 0.05 INDEPENDENT aftc")
 fi
 
 # The body of one direction's Link message.
@@ -163,6 +164,11 @@ link_body() {  # direction(forward|backward) model loss reorder
     markov) printf 'regimes { delay { constant { delay_s: 0.1 } } mean_dwell_s: 1 }\n    regimes { delay { %s } mean_dwell_s: 1 }' "$pj" ;;
     # Relative trace paths are resolved against the scenario file's directory.
     trace) printf 'trace_file: "../traces/%s.csv"' "$dir" ;;
+    # The paper's jitter with a 3 s outage (forward at 12 s, backward at 18 s): the safe hold.
+    outage)
+      local t0=12
+      [ "$dir" = backward ] && t0=18
+      printf '%s outage { start_s: %s duration_s: 3 }' "$pj" "$t0" ;;
   esac
   printf ' seed: %s' "$seed"
   if [ "$loss" != 0 ]; then printf ' loss { bernoulli: %s }' "$loss"; fi
@@ -310,7 +316,7 @@ model_name() {
   case "$1" in
     constant) echo "constant 0.3 s" ;; paper) echo "paper jitter" ;;
     pareto) echo "Pareto 0.2 s, a 2.5" ;; markov) echo "Markov 0.1 s / paper" ;;
-    trace) echo "replayed trace" ;;
+    trace) echo "replayed trace" ;; outage) echo "paper jitter + 3 s outage" ;;
   esac
 }
 failures=()
@@ -468,8 +474,8 @@ set multiplot layout 2,2 title 'Case 1 late RMS error per cell (teleop-sim packe
 set logscale y
 set yrange [1e-4:10]
 set ylabel 'late RMS error [rad]'
-set xrange [-0.5:4.5]
-set xtics ('constant' 0, 'paper' 1, 'Pareto' 2, 'Markov' 3, 'trace' 4)
+set xrange [-0.5:5.5]
+set xtics ('constant' 0, 'paper' 1, 'Pareto' 2, 'Markov' 3, 'trace' 4, 'outage' 5)
 set grid ytics
 set key bottom right font ',9'
 ok(b, v) = (b eq 'true' && v > 0) ? v : 1/0

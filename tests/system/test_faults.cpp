@@ -73,6 +73,14 @@ std::string wait_for_text(const fs::path& log, const std::string& text) {
 
 Json read_json(const fs::path& p) { return teleop::json::read_json_file(p.string()); }
 
+// An empty output directory for one test.
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = kOut / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
 std::vector<double>& torque(StepRecord& r, bool master) { return master ? r.fm : r.fs; }
 int mode(const StepRecord& r, bool master) { return master ? r.mode_m : r.mode_s; }
 
@@ -90,9 +98,7 @@ double max_step(std::vector<StepRecord>& steps, bool master, std::size_t from, s
 void kill_and_restart(const char* victim, int dom) {
   const bool victim_master = std::string(victim) == "master";
   const char* survivor = victim_master ? "slave" : "master";
-  const fs::path dir = kOut / (std::string("kill-") + victim);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir(std::string("kill-") + victim);
   const double T = 20.0;
   const std::string script =
       side_cmd(survivor, kCase1, dom, dir / survivor, T) + " 2> " + (dir / survivor).string() +
@@ -117,6 +123,9 @@ void kill_and_restart(const char* victim, int dom) {
   EXPECT_EQ(sj["steps"].num(), 20000);
   EXPECT_GE(sj["safety"]["hold_entries"].num(), 1);
   EXPECT_GE(sj["safety"]["resumes"].num(), 1);
+  // DDS saw it too: the requested deadline was missed and the writer's liveliness lost.
+  EXPECT_GE(sj["safety"]["dds_deadline_missed"].num(), 1);
+  EXPECT_GE(sj["safety"]["dds_liveliness_lost"].num(), 1);
   const Json rj = read_json(dir / (std::string(victim) + "-restarted") / "side.json");
   EXPECT_GT(rj["first_step"].num(), 4000);
   // It starts held unless the survivor's samples were already waiting; either way it came back.
@@ -154,6 +163,133 @@ void kill_and_restart(const char* victim, int dom) {
   EXPECT_LE(leaving, limit + 1e-9);
   EXPECT_LE(after, std::max(2.0 * before, limit)) << "a torque spike after resynchronizing";
   EXPECT_LT(late_err, 0.5) << "resynchronized";
+}
+
+// Case 1 with `network` replaced.
+fs::path scenario_with_network(const std::string& name, const std::string& network) {
+  std::ifstream in(kCase1);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const std::size_t a = text.find("\nnetwork {");
+  const std::size_t b = text.find("\n}\n", a);
+  text.replace(a + 1, b + 2 - (a + 1), network);
+  fs::create_directories(kOut);
+  const fs::path p = kOut / (name + ".pbtxt");
+  std::ofstream(p) << text;
+  return p;
+}
+
+TEST(Faults, HalfTheDatagramsLostOutagesDuplicatesAndReordering) {
+  // Through the shims: 50 % Bernoulli loss, 10 % duplicates and independent reordering both
+  // ways, and a 3 s outage in each direction (forward at 5 s, backward at 12 s).
+  const fs::path sc = scenario_with_network("lossy", R"(network {
+  forward  { paper_jitter { base_s: 0.4 amplitude_s: 0.3 omega_rad_s: 2 } seed: 1
+             loss { bernoulli: 0.5 } duplicate_probability: 0.1 reorder: INDEPENDENT
+             outage { start_s: 5 duration_s: 3 } }
+  backward { paper_jitter { base_s: 0.3 amplitude_s: 0.2 omega_rad_s: 3 } seed: 2
+             loss { bernoulli: 0.5 } duplicate_probability: 0.1 reorder: INDEPENDENT
+             outage { start_s: 12 duration_s: 3 } }
+  channel: PACKET
+}
+)");
+  const fs::path dir = fresh_dir("lossy");
+  const int dom = domain(2);
+  const CommandResult r = run(side_cmd("slave", sc.string(), dom, dir / "slave", 20) +
+                              " --quiet & s=$!\n" +
+                              side_cmd("master", sc.string(), dom, dir / "master", 20) +
+                              " --quiet; m=$?; wait $s; echo codes $m $?\n" +
+                              TELEOP_REPORT_BIN + " " + dir.string() + " --out " +
+                              (dir / "report").string() + " >/dev/null; echo report $?\n");
+  ASSERT_NE(r.output.find("codes 0 0"), std::string::npos) << r.output;
+  ASSERT_NE(r.output.find("report 0"), std::string::npos) << r.output;
+  const Json m = read_json(dir / "report" / "aftc-networked" / "metrics.json");
+  EXPECT_TRUE(m["bounded"].b);
+  for (const char* side : {"master", "slave"}) {
+    const Json j = read_json(dir / side / "side.json");
+    EXPECT_EQ(j["controller_seq_violations"].num(), 0) << side;
+    EXPECT_GT(j["shim"]["duplicated"].num(), 500) << side;
+    EXPECT_NEAR(j["loss_in"].num(), 0.5 + 0.5 * 3.0 / 20.0, 0.04) << side;  // 3 s of 20 all lost
+    EXPECT_GE(j["safety"]["hold_entries"].num(), 1) << side << ": the outage holds";
+    EXPECT_EQ(j["safety"]["hold_entries"].num(), j["safety"]["resumes"].num()) << side;
+    std::printf(
+        "%s: %.0f datagrams in, %.0f dropped by the shim (loss %.3f), %.0f duplicated, %.0f "
+        "samples accepted, %.0f rejected as old_seq, controller saw 0 repeats/regressions "
+        "(%.0f); held %.0f times for %.2f s\n",
+        side, j["shim"]["datagrams"].num(), j["shim"]["dropped"].num(), j["loss_in"].num(),
+        j["shim"]["duplicated"].num(), j["samples_received"].num() - j["samples_rejected"].num(),
+        j["rejected"]["old_seq"].num(), j["controller_seq_violations"].num(),
+        j["safety"]["hold_entries"].num(), j["safety"]["hold_s"].num());
+  }
+  // Each side's recording: the remote sample in use never goes back.
+  for (const char* side : {"master", "slave"}) {
+    const teleop::recording::Contents c =
+        teleop::recording::read((dir / side / "recording.pb").string());
+    std::int64_t last = -1;
+    std::size_t back = 0;
+    for (const StepRecord& st : c.steps) {
+      back += st.remote_seq < last;
+      last = std::max(last, st.remote_seq);
+    }
+    EXPECT_EQ(back, 0u) << side;
+  }
+  std::printf("lossy run: bounded, rms_error_late %.4f rad, safe hold master %.2f s, slave %.2f s\n",
+              m["rms_error_late_rad"].num(), m["safe_hold_s"]["master"].num(),
+              m["safe_hold_s"]["slave"].num());
+}
+
+TEST(Recording, SigkillLosesAtMost100MsAndTheTailIsReported) {
+  const fs::path dir = fresh_dir("sigkill");
+  const int dom = domain(3);
+  const CommandResult r = run(
+      side_cmd("slave", kCase1, dom, dir / "slave", 12) + " 2> " + (dir / "slave.log").string() +
+      " & s=$!\n" + side_cmd("master", kCase1, dom, dir / "master", 12) + " --quiet & m=$!\n" +
+      wait_for_t(dir / "slave.log", 5) + "t=$(date +%s%N); kill -9 $s; wait $s; echo killed $? $t\n" +
+      "wait $m; echo master $?\n" + TELEOP_REPORT_BIN + " " + dir.string() + " --out " +
+      (dir / "report").string() + " > /dev/null; echo report $?\n");
+  ASSERT_NE(r.output.find("killed 137"), std::string::npos) << r.output;
+  ASSERT_NE(r.output.find("master 0"), std::string::npos) << r.output;
+  const std::size_t at = r.output.find("killed 137 ");
+  const long long kill_ns = std::stoll(r.output.substr(at + 11));
+  const teleop::recording::Contents c =
+      teleop::recording::read((dir / "slave" / "recording.pb").string());
+  EXPECT_FALSE(c.complete);
+  ASSERT_FALSE(c.steps.empty());
+  const double t_kill = static_cast<double>(kill_ns - c.header.start_unix_ns) * 1e-9;
+  const double lost = t_kill - c.steps.back().t;
+  std::printf("SIGKILL at t=%.3f s: the recording reads back to t=%.3f s (%zu steps%s), %.1f ms "
+              "lost\n",
+              t_kill, c.steps.back().t, c.steps.size(), c.truncated ? ", truncated tail" : "",
+              lost * 1e3);
+  EXPECT_GT(t_kill, 4.9);
+  EXPECT_LE(lost, 0.100);
+  EXPECT_GE(lost, -0.01);
+  // The steps are contiguous up to there, and teleop-report reads it, saying so.
+  for (std::size_t k = 1; k < c.steps.size(); ++k)
+    ASSERT_NEAR(c.steps[k].t - c.steps[k - 1].t, 0.001, 1e-9) << k;
+  EXPECT_NE(r.output.find("report 0"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("truncated"), std::string::npos) << r.output;
+}
+
+TEST(Recording, SigtermClosesTheFileComplete) {
+  const fs::path dir = fresh_dir("sigterm");
+  const int dom = domain(4);
+  const CommandResult r = run(
+      side_cmd("slave", kCase1, dom, dir / "slave", 12) + " --quiet & s=$!\n" +
+      side_cmd("master", kCase1, dom, dir / "master", 12) + " 2> " +
+      (dir / "master.log").string() + " & m=$!\n" + wait_for_t(dir / "master.log", 3) +
+      "kill -TERM $m; wait $m; echo master $?\nwait $s; echo slave $?\n");
+  ASSERT_NE(r.output.find("master 130"), std::string::npos) << r.output;
+  ASSERT_NE(r.output.find("slave 0"), std::string::npos) << r.output;
+  const teleop::recording::Contents c =
+      teleop::recording::read((dir / "master" / "recording.pb").string());
+  EXPECT_TRUE(c.complete);
+  EXPECT_FALSE(c.truncated);
+  const Json j = read_json(dir / "master" / "side.json");
+  EXPECT_EQ(static_cast<double>(c.steps.size()), j["steps"].num());
+  EXPECT_TRUE(fs::exists(dir / "master" / "metrics.json"));
+  std::printf("SIGTERM at t=%.2f s: exit 130, footer written, %zu steps, side.json agrees\n",
+              c.steps.empty() ? 0.0 : c.steps.back().t, c.steps.size());
 }
 
 TEST(Faults, KillMinus9MasterThenRestartIt) { kill_and_restart("master", domain(0)); }

@@ -55,29 +55,37 @@ Json simulate(const std::string& scenario, const std::string& controller, const 
   return teleop::json::read_json_file((dir / "metrics.json").string());
 }
 
-// Largest |e| over joints and sides in trajectory.csv rows with t0 <= t <= t1; NaN if any is NaN.
-double max_error_between(const std::string& name, double t0, double t1) {
+// trajectory.csv of a run: per row, t and the columns whose names start with `prefix`.
+std::vector<std::vector<double>> csv_columns(const std::string& name, const std::string& prefix) {
   std::ifstream in(kOut / name / "trajectory.csv");
-  std::string line;
+  std::string line, cell;
   std::getline(in, line);
   std::vector<int> cols;
-  {
-    std::stringstream h(line);
-    std::string cell;
-    for (int c = 0; std::getline(h, cell, ','); ++c) {
-      if (cell.rfind("em_", 0) == 0 || cell.rfind("es_", 0) == 0) cols.push_back(c);
-    }
-  }
-  double worst = 0.0;
+  std::stringstream h(line);
+  for (int c = 0; std::getline(h, cell, ','); ++c)
+    if (cell.rfind(prefix, 0) == 0) cols.push_back(c);
+  std::vector<std::vector<double>> rows;
   while (std::getline(in, line)) {
     std::vector<double> v;
     std::stringstream row(line);
-    std::string cell;
     while (std::getline(row, cell, ',')) v.push_back(std::strtod(cell.c_str(), nullptr));
-    if (v[0] < t0 || v[0] > t1) continue;
-    for (int c : cols) {
-      if (std::isnan(v[c])) return NAN;
-      worst = std::max(worst, std::abs(v[c]));
+    std::vector<double> picked{v[0]};
+    for (int c : cols) picked.push_back(v[static_cast<std::size_t>(c)]);
+    rows.push_back(std::move(picked));
+  }
+  return rows;
+}
+
+// Largest |e| over joints and sides in trajectory.csv rows with t0 <= t <= t1; NaN if any is NaN.
+double max_error_between(const std::string& name, double t0, double t1) {
+  double worst = 0.0;
+  for (const char* prefix : {"em_", "es_"}) {
+    for (const std::vector<double>& row : csv_columns(name, prefix)) {
+      if (row[0] < t0 || row[0] > t1) continue;
+      for (std::size_t c = 1; c < row.size(); ++c) {
+        if (std::isnan(row[c])) return NAN;
+        worst = std::max(worst, std::abs(row[c]));
+      }
     }
   }
   return worst;
@@ -325,3 +333,55 @@ TEST(PacketChannel, Case1OverThePacketChannelWithLoss) {
 }
 
 }  // namespace
+
+namespace {
+
+// Largest |value| and largest value of the trajectory.csv columns starting with `prefix`.
+std::pair<double, double> column_extremes(const std::string& name, const std::string& prefix) {
+  double max_abs = 0.0, max = -INFINITY;
+  for (const std::vector<double>& row : csv_columns(name, prefix)) {
+    for (std::size_t c = 1; c < row.size(); ++c) {
+      max_abs = std::max(max_abs, std::abs(row[c]));
+      max = std::max(max, row[c]);
+    }
+  }
+  return {max_abs, max};
+}
+
+}  // namespace
+
+TEST(Limits, SlaveTorqueVelocityAndPositionLimitsActAndAreCounted) {
+  // Case 1 with tight limits on the slave: the AFTC's first second wants up to ~77 N m (gravity
+  // needs up to 48 N m, so a lower torque limit could not brake a fall), the slave's first
+  // swing is faster than 0.5 rad/s, and it comes to rest against the lower position bound.
+  std::string text = slurp(kScenarios + "case1_free_motion.pbtxt");
+  text.replace(text.find("slave {") + 7, 0,
+               "\n  limits { torque_nm: [60, 60] velocity_rad_s: [0.5, 0.5]"
+               " position_min_rad: [-1, -1] position_max_rad: [0.3, 0.3] }");
+  fs::create_directories(kOut);
+  const fs::path sc = kOut / "limits.pbtxt";
+  std::ofstream(sc) << text;
+  const fs::path dir = kOut / "limits";
+  fs::remove_all(dir);
+  const CommandResult r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + sc.string() +
+                              " --out " + dir.string() + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Json m = teleop::json::read_json_file((dir / "metrics.json").string());
+  EXPECT_TRUE(m["bounded"].b);
+  const double torque = m["limit_steps"]["torque"].num(), vel = m["limit_steps"]["velocity"].num(),
+               pos = m["limit_steps"]["position"].num();
+  const auto [fs_abs, fs_max] = column_extremes("limits", "Fs_");
+  const auto [dqs_abs, dqs_max] = column_extremes("limits", "dqs_");
+  const auto [qs_abs, qs_max] = column_extremes("limits", "qs_");
+  std::printf("slave limits: torque acted on %.0f steps, velocity %.0f, position %.0f; max |Fs| "
+              "%.3f N m (limit 60), max |dqs| %.3f rad/s (0.5), max qs %.3f rad (0.3)\n",
+              torque, vel, pos, fs_abs, dqs_abs, qs_max);
+  EXPECT_GT(torque, 0);
+  EXPECT_GT(vel, 0);
+  EXPECT_GT(pos, 0);
+  EXPECT_LE(fs_abs, 60.0 + 1e-9);
+  // Braking past the bound uses the nominal gravity: the true arm is heavier, so it settles
+  // at (g_true - g_nominal) / brake_damping above the bound (about 0.1 rad/s here).
+  EXPECT_LT(dqs_abs, 0.5 * 1.5);
+  EXPECT_LT(qs_max, 0.3 + 0.1);   // a soft wall: a small penetration
+}

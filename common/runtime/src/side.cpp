@@ -293,7 +293,7 @@ int run_dof(const SideOptions& o) {
     }
   });
 
-  // Recorder: steps into the recording (flushed every 100 ms), the shim's ground truth joined in.
+  // Recorder: steps into the recording (flushed every 50 ms), the shim's ground truth joined in.
   std::vector<netem::GroundTruth> truth;
   // Every per-step and per-datagram figure kept for the end of the run is committed here, at the
   // start (resized then cleared: the pages are touched), so resident memory does not grow during
@@ -380,7 +380,8 @@ int run_dof(const SideOptions& o) {
         }
       }
       const auto now = std::chrono::steady_clock::now();
-      if (now - last_flush >= std::chrono::milliseconds(100)) {
+      // Every 50 ms: after a SIGKILL the file reads back to within 100 ms of the end.
+      if (now - last_flush >= std::chrono::milliseconds(50)) {
         writer.flush();
         last_flush = now;
       }
@@ -478,6 +479,7 @@ int run_dof(const SideOptions& o) {
        << ",\n"
        << "  \"samples_received\": " << c.received << ",\n"
        << "  \"first_step\": " << k_first << ",\n"
+       << "  \"controller_seq_violations\": " << loop.seq_violations() << ",\n"
        << "  \"safety\": {\"watchdog_age_s\": " << num(safety.watchdog_age_s)
        << ", \"hold_entries\": " << sf.hold_entries << ", \"hold_s\": "
        << num(static_cast<double>(sf.hold_steps) * h) << ", \"resumes\": " << sf.resumes

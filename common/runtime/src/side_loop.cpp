@@ -29,6 +29,7 @@ void SideLoop<N>::configure(const config::Scenario& sc, bool master) {
   remote_.dof = N;
   for (int k = 0; k < N; ++k) remote_.q[k] = other.q0_rad[static_cast<size_t>(k)];  // (q(0), 0, 0)
   have_remote_ = false;
+  seq_violations_ = 0;
 }
 
 template <int N>
@@ -36,7 +37,10 @@ void SideLoop<N>::step(std::int64_t k, std::int64_t now_mono_ns, bool peer_lost,
                        transport::Mailbox<transport::StateSample>& inbox,
                        transport::StateSample& out, StepLog& log) noexcept {
   const double t = static_cast<double>(k) * h_;
+  const std::uint64_t prev_seq = remote_.seq;
   const bool fresh = inbox.read(remote_);
+  // The controller's own check of what the endpoint promises: each sample once, in order.
+  if (fresh && have_remote_ && remote_.seq <= prev_seq) ++seq_violations_;
   have_remote_ = have_remote_ || fresh;
 
   in_.q = plant_.q();

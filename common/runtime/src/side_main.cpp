@@ -2,8 +2,6 @@
 #include "teleop/runtime/side_main.hpp"
 
 #include <CLI/CLI.hpp>
-#include <unistd.h>
-
 #include <csignal>
 #include <cstdio>
 #include <iostream>
@@ -80,21 +78,11 @@ int side_main(int argc, char** argv, transport::Side side) {
   o.security.enabled = o.scenario.security.enabled || !security_dir.empty();
   o.security.dir = security_dir.empty() ? o.scenario.security.dir : security_dir;
   if (o.security.enabled) {
-    if (o.security.dir.empty()) {
-      std::cerr << "teleop-" << name
-                << ": security is enabled but no credentials directory is given (scenario "
-                   "security.dir or --security-dir; make one with deploy/security/make-pki.sh)\n";
+    try {
+      transport::check_security_files(o.security, name);
+    } catch (const std::runtime_error& e) {
+      std::cerr << "teleop-" << name << ": " << e.what() << "\n";
       return 2;
-    }
-    const transport::SecurityFiles f = transport::security_files(o.security, name);
-    for (const std::string* file : {&f.identity_ca, &f.identity_certificate, &f.private_key,
-                                    &f.permissions_ca, &f.governance, &f.permissions}) {
-      if (::access(file->c_str(), R_OK) != 0) {
-        std::cerr << "teleop-" << name << ": " << *file
-                  << ": missing or unreadable (make the credentials with "
-                     "deploy/security/make-pki.sh OUT_DIR, then --security-dir OUT_DIR)\n";
-        return 2;
-      }
     }
   }
   o.out_dir = out_dir.empty() ? "out/" + name : out_dir;

@@ -52,9 +52,7 @@ SecurityFiles security_files(const SecurityOptions& s, const std::string& side_n
   return f;
 }
 
-void apply_security(const SecurityOptions& s, const std::string& side_name,
-                    eprosima::fastdds::dds::DomainParticipantQos& qos) {
-  if (!s.enabled) return;
+SecurityFiles check_security_files(const SecurityOptions& s, const std::string& side_name) {
   if (s.dir.empty()) {
     throw std::runtime_error(
         "security: enabled but no credentials directory given (security { dir: \"...\" } or "
@@ -70,6 +68,13 @@ void apply_security(const SecurityOptions& s, const std::string& side_name,
   check_readable(f.permissions_ca, "permissions CA certificate", s.dir);
   check_readable(f.governance, "signed governance document", s.dir);
   check_readable(f.permissions, "signed permissions document", s.dir);
+  return f;
+}
+
+void apply_security(const SecurityOptions& s, const std::string& side_name,
+                    eprosima::fastdds::dds::DomainParticipantQos& qos) {
+  if (!s.enabled) return;
+  const SecurityFiles f = check_security_files(s, side_name);
 
   // Fast DDS 2.x takes "file://" + path (so "file:///abs/path").
   const auto uri = [](const std::string& p) { return "file://" + p; };

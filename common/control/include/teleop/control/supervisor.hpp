@@ -42,7 +42,7 @@ struct SafetyParams {
 struct LimitParams {
   std::vector<double> torque_nm, velocity_rad_s, position_min_rad, position_max_rad;
   double wall_stiffness_nm_rad = 200.0;  ///< soft position wall
-  double brake_damping_nms_rad = 20.0;   ///< braking past the velocity limit, and the wall's damping
+  double brake_damping_nms_rad = 100.0;  ///< braking past the velocity limit, and the wall's damping
 
   bool any() const noexcept {
     return !torque_nm.empty() || !velocity_rad_s.empty() || !position_min_rad.empty() ||
@@ -266,7 +266,7 @@ class Supervisor {
   dynamics::PlanarArm<N> arm_;
   VecN tau_max_ = VecN::Constant(std::numeric_limits<double>::infinity());
   VecN dq_max_ = tau_max_, q_max_ = tau_max_, q_min_ = -tau_max_;
-  double wall_k_ = 200.0, brake_b_ = 20.0;
+  double wall_k_ = 200.0, brake_b_ = 100.0;
   std::int64_t resume_steps_ = 100, ramp_steps_ = 500;
 
   SafetyMode mode_ = SafetyMode::kNormal;

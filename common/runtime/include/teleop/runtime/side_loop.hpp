@@ -53,6 +53,8 @@ class SideLoop {
   double step_s() const noexcept { return h_; }
   const Vec<N>& q() const noexcept { return plant_.q(); }
   const control::Supervisor<N>& supervisor() const noexcept { return sup_; }
+  /// Fresh samples whose seq was not above the previous one's (the endpoint makes this 0).
+  std::uint64_t seq_violations() const noexcept { return seq_violations_; }
 
  private:
   bool master_ = true;
@@ -64,6 +66,7 @@ class SideLoop {
   scenario::Environment<N> env_;
   transport::StateSample remote_{};
   bool have_remote_ = false;
+  std::uint64_t seq_violations_ = 0;
   control::ControllerInput<N> in_;
   control::ControllerOutput<N> out_;
   Vec<N> tau_ = Vec<N>::Zero();

@@ -29,6 +29,10 @@ struct SecurityFiles {
 /// Resolves the file names of `s` for `side_name` (no checks).
 SecurityFiles security_files(const SecurityOptions& s, const std::string& side_name);
 
+/// Checks that the directory is given and every file exists and is readable; throws
+/// std::runtime_error naming the missing one and deploy/security/make-pki.sh.
+SecurityFiles check_security_files(const SecurityOptions& s, const std::string& side_name);
+
 /// Checks that the files exist and are readable (throws std::runtime_error naming the missing
 /// file and how to create it: deploy/security/make-pki.sh), then sets the DDS-Security properties
 /// on the participant QoS: dds.sec.auth.plugin builtin.PKI-DH (identity_ca,
