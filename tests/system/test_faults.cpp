@@ -46,7 +46,8 @@ CommandResult run(const std::string& script) {
   return r;
 }
 
-int domain(int k) { return static_cast<int>(getpid() % 80) * 3 + 10 + k; }
+// DDS domain ids go up to 232: at most 69 * 3 + 10 + 4 = 221 here.
+int domain(int k) { return static_cast<int>(getpid() % 70) * 3 + 10 + k; }
 
 std::string side_cmd(const char* side, const std::string& scenario, int dom, const fs::path& out,
                      double duration) {
