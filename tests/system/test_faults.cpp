@@ -208,6 +208,7 @@ TEST(Faults, HalfTheDatagramsLostOutagesDuplicatesAndReordering) {
   ASSERT_NE(r.output.find("report 0"), std::string::npos) << r.output;
   const Json m = read_json(dir / "report" / "aftc-networked" / "metrics.json");
   EXPECT_TRUE(m["bounded"].b);
+  EXPECT_TRUE(fs::exists(dir / "report" / "safety.png")) << "the holds are drawn";
   for (const char* side : {"master", "slave"}) {
     const Json j = read_json(dir / side / "side.json");
     EXPECT_EQ(j["controller_seq_violations"].num(), 0) << side;

@@ -181,6 +181,10 @@ Trajectory load_trajectory(const RunInput& run, const fs::path& out_dir) {
                              std::to_string(tr.dof) + " DOF found from qm_1..qm_n)");
   }
 
+  // Optional columns whose ranges the figures need: the safety layer's modes.
+  for (const char* name : {"mode_m", "mode_s"}) {
+    if (tr.index.count(name) != 0) required.push_back(name);
+  }
   std::vector<std::size_t> used;
   used.reserve(required.size());
   for (const std::string& name : required) used.push_back(tr.index.at(name));
@@ -349,6 +353,23 @@ Figure delays_figure(const std::vector<RunInput>& runs) {
     p.title = run_label(runs[r], r) + ": delays";
     p.curves.push_back({"dTm", "dT_m forward (master to slave)", "lw 1.5 lc rgb '#0072B2'"});
     p.curves.push_back({"dTs", "dT_s backward (slave to master)", "lw 1.5 lc rgb '#D55E00'"});
+    row.panels.push_back(std::move(p));
+  }
+  fig.rows.push_back(std::move(row));
+  return fig;
+}
+
+// The safety layer's mode per side, for runs where it ever left plain control.
+Figure safety_figure(const std::vector<RunInput>& runs) {
+  Figure fig{"safety.png", "Safety mode: 0 control, 1 hold, 2 resuming", {}};
+  Row row;
+  row.ylabel = "mode";
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    Panel p;
+    p.present = true;
+    p.title = run_label(runs[r], r) + ": safety mode";
+    p.curves.push_back({"mode_m", "master", "lw 2 lc rgb '#0072B2'"});
+    p.curves.push_back({"mode_s", "slave", "lw 2 dt 2 lc rgb '#D55E00'"});
     row.panels.push_back(std::move(p));
   }
   fig.rows.push_back(std::move(row));
@@ -698,6 +719,13 @@ ReportResult write_report(const std::vector<RunInput>& runs, const std::string& 
   figs.push_back(torques_figure(runs, trs));
   figs.push_back(tracking_figure(runs, trs));
   figs.push_back(delays_figure(runs));
+  bool all_have_mode = true, any_hold = false;
+  for (const Trajectory& tr : trs) {
+    all_have_mode = all_have_mode && tr.index.count("mode_m") != 0 && tr.index.count("mode_s") != 0;
+    if (all_have_mode)
+      any_hold = any_hold || tr.stats_of("mode_m").any_nonzero || tr.stats_of("mode_s").any_nonzero;
+  }
+  if (all_have_mode && any_hold) figs.push_back(safety_figure(runs));
 
   ReportResult result;
   for (const Figure& fig : figs) {

@@ -27,7 +27,8 @@ TrajectoryCsv::TrajectoryCsv(const std::string& path, int dof, long decimation)
   for (const char* name : {"dem", "des"}) {
     for (int j = 1; j <= dof; ++j) h += std::string(",") + name + "_" + std::to_string(j);
   }
-  h += "\n";
+  // And the safety layer's mode per side (0 control, 1 safe hold, 2 resuming).
+  h += ",mode_m,mode_s\n";
   std::fputs(h.c_str(), f_);
 }
 
@@ -53,6 +54,8 @@ void TrajectoryCsv::add(const recording::StepRecord& s) {
   for (const std::vector<double>* v : {&s.dem, &s.des}) {
     for (int j = 0; j < dof_; ++j) put((*v)[static_cast<size_t>(j)]);
   }
+  put(s.mode_m);
+  put(s.mode_s);
   *p++ = '\n';
   std::fwrite(buf, 1, static_cast<size_t>(p - buf), f_);
 }
