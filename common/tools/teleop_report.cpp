@@ -31,11 +31,14 @@ teleop::recording::Contents merge_sides(const std::string& dir, teleop::sim::Net
       teleop::recording::read((fs::path(dir) / "master" / "recording.pb").string());
   teleop::recording::Contents s =
       teleop::recording::read((fs::path(dir) / "slave" / "recording.pb").string());
-  for (const teleop::recording::Contents* c : std::initializer_list<const teleop::recording::Contents*>
-       {&m, &s}) {
-    if (c->truncated) {
-      std::cerr << "teleop-report: " << dir << ": a side's recording is truncated after "
-                << c->steps.size() << " steps; reporting what was recorded\n";
+  for (const auto& [side, c] : {std::pair<const char*, const teleop::recording::Contents*>{
+                                    "master", &m},
+                                {"slave", &s}}) {
+    if (!c->complete) {
+      std::cerr << "teleop-report: " << dir << ": the " << side << "'s recording is "
+                << (c->truncated ? "truncated" : "unfinished (no footer)") << " after "
+                << c->steps.size()
+                << " steps: that side did not end cleanly; reporting what was recorded\n";
     }
   }
   const double h = m.header.step_s > 0 ? m.header.step_s : 1e-3;
@@ -165,8 +168,10 @@ int main(int argc, char** argv) {
       } else {
         c = teleop::recording::read((fs::path(dir) / "recording.pb").string());
       }
-      if (c.truncated && !net) {
-        std::cerr << "teleop-report: " << dir << ": recording truncated after " << c.steps.size()
+      if (!c.complete && !net) {
+        std::cerr << "teleop-report: " << dir << ": recording "
+                  << (c.truncated ? "truncated" : "unfinished (no footer)") << " after "
+                  << c.steps.size()
                   << " steps (the run did not end cleanly); reporting what was recorded\n";
       }
       if (c.steps.empty()) {

@@ -272,7 +272,9 @@ TEST(Recording, SigkillLosesAtMost100MsAndTheTailIsReported) {
   for (std::size_t k = 1; k < c.steps.size(); ++k)
     ASSERT_NEAR(c.steps[k].t - c.steps[k - 1].t, 0.001, 1e-9) << k;
   EXPECT_NE(r.output.find("report 0"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("truncated"), std::string::npos) << r.output;
+  // Killed between two records or inside one: either way the report says it did not end cleanly.
+  EXPECT_NE(r.output.find("the slave's recording is"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("did not end cleanly"), std::string::npos) << r.output;
 }
 
 TEST(Recording, SigtermClosesTheFileComplete) {
