@@ -8,6 +8,8 @@
 #   by a veth pair, Case 1 for 20 s; teleop-report merges the run; bounded, rms_error_late_rad,
 #   the samples received and the veth counters are checked. Root only: skips (77) otherwise.
 #   It runs alone (RUN_SERIAL): two 1 kHz loops already fill this 2-core machine.
+# netns_two_hosts_secured: the same with DDS-Security (NETNS_SECURED=1: make-pki.sh credentials,
+#   --security-dir on both sides).
 add_test(NAME compose_config_valid
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_compose.sh
           ${PROJECT_SOURCE_DIR}/deploy/docker/docker-compose.yml)
@@ -22,4 +24,13 @@ set_tests_properties(netns_two_hosts PROPERTIES
   LABELS system TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
   ENVIRONMENT "RUN_PAIR_TIMEOUT=200"
   # What run-pair.sh runs: ${PROJECT_BINARY_DIR}/master/teleop-master and slave/teleop-slave.
+  REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>")
+
+add_test(NAME netns_two_hosts_secured
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_pair_test.sh
+          ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/netns_two_hosts_secured
+          $<TARGET_FILE:teleop-report>)
+set_tests_properties(netns_two_hosts_secured PROPERTIES
+  LABELS system TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
+  ENVIRONMENT "RUN_PAIR_TIMEOUT=200;NETNS_SECURED=1"
   REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>")

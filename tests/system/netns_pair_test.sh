@@ -10,6 +10,9 @@
 #
 #   tests/system/netns_pair_test.sh BUILD_DIR [OUT_DIR [TELEOP_REPORT]]
 #
+# With NETNS_SECURED=1 (CTest netns_two_hosts_secured) the same run and checks with DDS-Security:
+# credentials from deploy/security/make-pki.sh in OUT_DIR/pki, --security-dir on both sides.
+#
 # Exit 0 when every check holds, 1 otherwise, 77 (skip) when not root or without `ip netns`.
 # No python: the JSON files are read with grep/sed/awk.
 set -euo pipefail
@@ -31,8 +34,17 @@ fi
 
 rm -rf "$out"
 mkdir -p "$out"
+extra=()
+if [ "${NETNS_SECURED:-0}" = 1 ]; then
+  if ! bash "$here/../../deploy/security/make-pki.sh" "$out/pki" >"$out/pki.log" 2>&1; then
+    echo "$me: deploy/security/make-pki.sh failed (see $out/pki.log)" >&2
+    exit 1
+  fi
+  extra=(--security-dir "$out/pki")
+fi
 rc=0
-RUN_PAIR_TIMEOUT=${RUN_PAIR_TIMEOUT:-200} bash "$run_pair" "$build" "$out/run" --duration 20 || rc=$?
+RUN_PAIR_TIMEOUT=${RUN_PAIR_TIMEOUT:-200} bash "$run_pair" "$build" "$out/run" --duration 20 \
+  "${extra[@]}" || rc=$?
 if [ $rc -eq 77 ]; then
   echo "$me: skipped: run-pair.sh could not make the namespaces (see above)"
   exit 77
@@ -56,6 +68,11 @@ le() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && a + 0 <= b + 0) }'; }
 gt() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && a + 0 > b + 0) }'; }
 
 check "run-pair.sh: both sides exited 0 (exit $rc)" test $rc -eq 0
+if [ "${NETNS_SECURED:-0}" = 1 ]; then
+  for side in master slave; do
+    check "$side ran with DDS-Security" grep -q "DDS-Security on" "$out/run/$side.log"
+  done
+fi
 
 # Both namespaces are gone.
 if [ -f "$out/run/netns.txt" ]; then
@@ -108,7 +125,15 @@ if [ -d "$out/run/master" ] && [ -d "$out/run/slave" ]; then
     miss=$(json_num "$metrics" deadline_miss_ratio)
     check "bounded is $bounded" test "$bounded" = true
     check "rms_error_late_rad $rms <= 0.05" le "$rms" 0.05
-    check "delay_est_error_ms p99 $p99 <= 1 (p50 $p50)" le "$p99" 1
+    if [ "${NETNS_SECURED:-0}" = 1 ]; then
+      # DDS-Security encrypts whole RTPS messages: the shims still delay them but cannot read the
+      # writer's sequence numbers, so there is no per-sample ground truth to compare with.
+      est=$(json_sub "$out/run/slave/side.json" delay_est_ms p50)
+      check "secured: delay_est_error_ms is null (no ground truth: p99 '$p99')" test -z "$p99"
+      check "secured: the shim still delays: slave's dT_est p50 $est ms > 300" gt "$est" 300
+    else
+      check "delay_est_error_ms p99 $p99 <= 1 (p50 $p50)" le "$p99" 1
+    fi
     echo "$me: $metrics: bounded $bounded, rms_error_late_rad $rms, max_error_late_rad" \
       "$(json_num "$metrics" max_error_late_rad), delay_est_error_ms p50 $p50 p99 $p99," \
       "deadline_miss_ratio $miss, loss_fwd $(json_num "$metrics" loss_fwd), loss_bwd $(json_num "$metrics" loss_bwd)"

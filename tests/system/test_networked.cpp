@@ -147,6 +147,8 @@ TEST(Networked, SecuredPairRunsCase1AndMissingCredentialsExitTwo) {
     EXPECT_EQ(sj["steps"].num(), 8000) << side;
     EXPECT_GT(sj["samples_received"].num(), 2000) << side;
     EXPECT_EQ(sj["samples_rejected"].num(), 0) << side;
+    // Encrypted datagrams are still delayed by the shim (the estimate sees the paper's jitter).
+    EXPECT_GT(sj["delay_est_ms"]["p50"].num(), 300) << side;
   }
   const Json mm = teleop::json::read_json_file((kOut / "secured" / "slave" / "metrics.json").string());
   EXPECT_TRUE(mm["bounded"].b);

@@ -42,17 +42,18 @@ timespec to_timespec(std::int64_t ns) {
   return ts;
 }
 
+// The q-quantile; NaN (written as null) when there is nothing to take it of.
 double pct(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
+  if (v.empty()) return NAN;
   std::sort(v.begin(), v.end());
-  return v[std::min(
-      v.size() - 1,
-      static_cast<size_t>(std::ceil(q * static_cast<double>(v.size()))) - (v.size() > 0 ? 1 : 0))];
+  const auto k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
+  return v[std::min(v.size() - 1, k > 0 ? k - 1 : 0)];
 }
 
 std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
   char b[64];
-  std::snprintf(b, sizeof b, "%.10g", std::isfinite(v) ? v : 0.0);
+  std::snprintf(b, sizeof b, "%.10g", v);
   return b;
 }
 

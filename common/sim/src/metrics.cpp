@@ -40,7 +40,7 @@ double tv(const std::vector<double>& now, const std::vector<double>& prev) {
 
 Percentiles percentiles_ms(std::vector<double> v) {
   Percentiles p;
-  if (v.empty()) return p;
+  if (v.empty()) return {NAN, NAN, NAN};  // written as null: nothing was measured
   std::sort(v.begin(), v.end());
   auto at = [&](double q) {
     const size_t idx = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1;
