@@ -70,6 +70,7 @@ int wire_domain() { return pair_domain() + 40; }
 struct Pki {
   std::string good;     // master, slave, intruder (permissions: other_topic only)
   std::string foreign;  // another CA; its intruder may use the teleop topics
+  std::string payload;  // master, slave with --protection payload (headers in clear)
 };
 
 Pki& pki() {
@@ -88,6 +89,7 @@ class PkiEnvironment : public ::testing::Environment {
     const std::string root = std::string(TELEOP_BINARY_DIR) + "/tests/integration/security-pki";
     pki().good = root + "/good";
     pki().foreign = root + "/foreign";
+    pki().payload = root + "/payload";
     if (fresh(root, script)) return;
     const std::string tmp = root + ".tmp-" + std::to_string(getpid());
     fs::remove_all(tmp);
@@ -95,6 +97,7 @@ class PkiEnvironment : public ::testing::Environment {
     make(script, tmp + "/good", "--extra-identity intruder:other_topic");
     make(script, tmp + "/foreign",
          "--extra-identity intruder:teleop_master_state,teleop_slave_state,teleop_session");
+    make(script, tmp + "/payload", "--protection payload");
     std::FILE* f = std::fopen((tmp + "/stamp").c_str(), "w");
     if (f) std::fclose(f);
     std::error_code ec;
@@ -112,7 +115,9 @@ class PkiEnvironment : public ::testing::Environment {
     namespace fs = std::filesystem;
     std::error_code ec;
     const auto stamp = fs::last_write_time(root + "/stamp", ec);
-    if (ec || !fs::exists(root + "/foreign/hosts/intruder/permissions.smime", ec)) return false;
+    if (ec || !fs::exists(root + "/foreign/hosts/intruder/permissions.smime", ec) ||
+        !fs::exists(root + "/payload/hosts/slave/permissions.smime", ec))
+      return false;
     const auto made = fs::last_write_time(script, ec);
     if (ec || made > stamp) return false;
     return fs::file_time_type::clock::now() - stamp < std::chrono::hours(24 * 7);
@@ -682,10 +687,10 @@ struct WireResult {
 
 /// A writer (master identity) and a reader (slave identity) on teleop_master_state, 100 samples
 /// whose q values are the pattern; every datagram through a tap, and on lo as root.
-WireResult run_wire(bool secure) {
+WireResult run_wire(bool secure, const std::string& pki_dir = pki().good) {
   disable_intraprocess();
   const int domain = wire_domain();
-  const char* mode = secure ? "ON " : "OFF";
+  const char* mode = !secure ? "OFF" : pki_dir == pki().good ? "ON " : "ON, payload only,";
   auto tap = std::make_shared<Capture>();
   std::unique_ptr<LoopbackCapture> raw;
   if (geteuid() == 0) raw = std::make_unique<LoopbackCapture>(domain);
@@ -696,9 +701,9 @@ WireResult run_wire(bool secure) {
     rq.name("teleop-slave");
     SecurityOptions s;
     s.enabled = secure;
-    s.dir = pki().good + "/hosts/master";
+    s.dir = pki_dir + "/hosts/master";
     apply_security(s, "master", wq);
-    s.dir = pki().good + "/hosts/slave";
+    s.dir = pki_dir + "/hosts/slave";
     apply_security(s, "slave", rq);
     Raw w(domain, wq), r(domain, rq);
     EXPECT_NE(w.p, nullptr);
@@ -764,6 +769,14 @@ TEST(SecurityWire, PayloadIsNotPlainTextWhenSecured) {
   EXPECT_EQ(on.tap.type, 0u);
   EXPECT_GT(on.tap.handshake, 0u);
   EXPECT_EQ(on.tap.other_grants, 0u);
+  // make-pki.sh --protection payload: headers in clear (the shim can read sequence numbers), the
+  // samples' payloads and the endpoints' discovery still encrypted.
+  const WireResult pay = run_wire(true, pki().payload);
+  EXPECT_GE(pay.received, 90u);
+  EXPECT_GT(pay.tap.datagrams, 100u);
+  EXPECT_EQ(pay.tap.q, 0u);
+  EXPECT_EQ(pay.tap.type, 0u);
+  EXPECT_EQ(pay.tap.topic_outside, 0u);
   if (off.have_raw && on.have_raw) {
     EXPECT_GE(off.raw.q, 90u);
     EXPECT_GT(on.raw.datagrams, 50u);

@@ -154,6 +154,31 @@ TEST(Networked, SecuredPairRunsCase1AndMissingCredentialsExitTwo) {
   EXPECT_TRUE(mm["bounded"].b);
   std::printf("secured case 1 (8 s): slave received %.0f samples\n",
               side_json("secured", "slave")["samples_received"].num());
+  // --protection payload: the shims can read the writers' sequence numbers again, so the run has
+  // its per-sample ground truth (true delays, the estimate's error) as unsecured runs do.
+  const fs::path pki_p = kOut / "pki-payload";
+  fs::remove_all(pki_p);
+  ASSERT_EQ(run("bash " TELEOP_SOURCE_DIR "/deploy/security/make-pki.sh " + pki_p.string() +
+                " --protection payload")
+                .exit_code,
+            0);
+  const CommandResult rp =
+      run_pair("secured-payload", domain(5),
+               "--duration 12 --security-dir " + (pki_p / "hosts" / "master").string(),
+               "--duration 12 --security-dir " + (pki_p / "hosts" / "slave").string());
+  ASSERT_EQ(rp.exit_code, 0) << rp.output;
+  const fs::path rep = kOut / "secured-payload-report";
+  ASSERT_EQ(run(std::string(TELEOP_REPORT_BIN) + " " + (kOut / "secured-payload").string() +
+                " --out " + rep.string())
+                .exit_code,
+            0);
+  const Json pm = teleop::json::read_json_file((rep / "aftc-networked" / "metrics.json").string());
+  EXPECT_TRUE(pm["bounded"].b);
+  EXPECT_NEAR(pm["delay_fwd_ms"]["p50"].num(), 600, 150);
+  EXPECT_LE(pm["delay_est_error_ms"]["p99"].num(), 1.0);
+  std::printf("secured, payload protection (12 s): true forward delay p50 %.0f ms, estimate "
+              "error p99 %.3f ms\n",
+              pm["delay_fwd_ms"]["p50"].num(), pm["delay_est_error_ms"]["p99"].num());
   // One side secured, the other not: they never match (the unsecured one times out).
   const CommandResult half = run_pair("half-secured", domain(6), "--duration 3 --wait-timeout 4",
                                       "--duration 3 --wait-timeout 4 --security-dir " + s_dir);
