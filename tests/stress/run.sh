@@ -208,37 +208,7 @@ metric_keys=(bounded rms_error_late_rad max_error_late_rad settle_time_s torque_
              peak_torque_nm delay_fwd_ms.p50 delay_fwd_ms.p99 delay_bwd_ms.p50 delay_bwd_ms.p99
              safe_hold_s.master safe_hold_s.slave safe_hold_entries.master safe_hold_entries.slave
              limit_steps.torque limit_steps.velocity limit_steps.position max_torque_step_nm)
-json_fields() {  # file key...
-  local file=$1; shift
-  if command -v jq >/dev/null 2>&1 && [ -z "${STRESS_NO_JQ:-}" ]; then
-    jq -r '[$ARGS.positional[] as $k | ($k | split(".")) as $p
-        | if ($p | length) == 1 then (if has($p[0]) then (.[$p[0]] | tostring) else "n/a" end)
-          else (if (.[$p[0]] | type) == "object" and (.[$p[0]] | has($p[1]))
-                then (.[$p[0]][$p[1]] | tostring) else "n/a" end) end] | @tsv' "$file" --args "$@"
-  else
-    awk -v keys="$*" '
-      { line[NR] = $0 }
-      END {
-        n = split(keys, K, " ")
-        for (i = 1; i <= n; ++i) {
-          split(K[i], p, "."); v = "n/a"
-          for (r = 1; r <= NR; ++r) {
-            s = line[r]
-            if (index(s, "  \"" p[1] "\": ") != 1) continue
-            s = substr(s, length(p[1]) + 7)
-            if (K[i] ~ /\./) {
-              k = index(s, "\"" p[2] "\": ")
-              if (s !~ /^\{/ || k == 0) break
-              s = substr(s, k + length(p[2]) + 4)
-            }
-            sub(/[,}].*$/, "", s); gsub(/^ +| +$/, "", s)
-            v = s; break
-          }
-          printf "%s%s", v, (i < n ? "\t" : "\n")
-        }
-      }' "$file"
-  fi
-}
+source "$here/json.sh"  # json_fields
 
 # --- run the simulated cells ---------------------------------------------------------------------------
 n=${#cells[@]}

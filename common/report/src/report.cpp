@@ -343,37 +343,38 @@ Figure tracking_figure(const std::vector<RunInput>& runs, const std::vector<Traj
   return fig;
 }
 
-Figure delays_figure(const std::vector<RunInput>& runs) {
-  Figure fig{"delays.png", "Communication delays dT_m (forward), dT_s (backward)", {}};
+// One row, one panel per run with the same curves in each.
+Figure one_row_figure(const std::vector<RunInput>& runs, std::string file, std::string caption,
+                      const std::string& ylabel, const std::string& panel_title,
+                      const std::vector<Curve>& curves) {
+  Figure fig{std::move(file), std::move(caption), {}};
   Row row;
-  row.ylabel = "delay [s]";
+  row.ylabel = ylabel;
   for (std::size_t r = 0; r < runs.size(); ++r) {
     Panel p;
     p.present = true;
-    p.title = run_label(runs[r], r) + ": delays";
-    p.curves.push_back({"dTm", "dT_m forward (master to slave)", "lw 1.5 lc rgb '#0072B2'"});
-    p.curves.push_back({"dTs", "dT_s backward (slave to master)", "lw 1.5 lc rgb '#D55E00'"});
+    p.title = run_label(runs[r], r) + ": " + panel_title;
+    p.curves = curves;
     row.panels.push_back(std::move(p));
   }
   fig.rows.push_back(std::move(row));
   return fig;
 }
 
+Figure delays_figure(const std::vector<RunInput>& runs) {
+  return one_row_figure(
+      runs, "delays.png", "Communication delays dT_m (forward), dT_s (backward)", "delay [s]",
+      "delays",
+      {{"dTm", "dT_m forward (master to slave)", "lw 1.5 lc rgb '#0072B2'"},
+       {"dTs", "dT_s backward (slave to master)", "lw 1.5 lc rgb '#D55E00'"}});
+}
+
 // The safety layer's mode per side, for runs where it ever left plain control.
 Figure safety_figure(const std::vector<RunInput>& runs) {
-  Figure fig{"safety.png", "Safety mode: 0 control, 1 hold, 2 resuming", {}};
-  Row row;
-  row.ylabel = "mode";
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    Panel p;
-    p.present = true;
-    p.title = run_label(runs[r], r) + ": safety mode";
-    p.curves.push_back({"mode_m", "master", "lw 2 lc rgb '#0072B2'"});
-    p.curves.push_back({"mode_s", "slave", "lw 2 dt 2 lc rgb '#D55E00'"});
-    row.panels.push_back(std::move(p));
-  }
-  fig.rows.push_back(std::move(row));
-  return fig;
+  return one_row_figure(runs, "safety.png", "Safety mode: 0 control, 1 hold, 2 resuming", "mode",
+                        "safety mode",
+                        {{"mode_m", "master", "lw 2 lc rgb '#0072B2'"},
+                         {"mode_s", "slave", "lw 2 dt 2 lc rgb '#D55E00'"}});
 }
 
 // ---- gnuplot script -----------------------------------------------------------------------
