@@ -245,9 +245,10 @@ int run_dof(const SideOptions& o) {
       const std::int64_t deadline = start_mono + k * period_ns;
       const timespec ts = to_timespec(deadline);
       clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
-      const std::int64_t lateness = mono_ns() - deadline;
+      const std::int64_t now = mono_ns();
+      const std::int64_t lateness = now - deadline;
       if (lateness > period_ns) ++misses;
-      loop.step(k, mono_ns(), ep.peer_lost(), ep.inbox(), out, log);
+      loop.step(k, now, ep.peer_lost(), ep.inbox(), out, log);
       log.lateness_ns = lateness;
       if (pub_q.push(out)) sem_post(&pub_sem);
       if (!log_q.push(log)) ++log_dropped;

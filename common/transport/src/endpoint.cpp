@@ -346,7 +346,7 @@ std::optional<SessionDigest> Endpoint::wait_for_peer(std::chrono::milliseconds t
   return std::nullopt;
 }
 
-bool Endpoint::flush_session(std::chrono::milliseconds timeout) {
+void Endpoint::flush_session(std::chrono::milliseconds timeout) {
   Impl& m = *impl_;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   dds::PublicationMatchedStatus st;
@@ -358,10 +358,10 @@ bool Endpoint::flush_session(std::chrono::milliseconds timeout) {
   }
   const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(
       deadline - std::chrono::steady_clock::now());
-  if (left.count() <= 0) return false;
-  return m.session_writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(
-             static_cast<std::int32_t>(left.count() / 1000000000),
-             static_cast<std::uint32_t>(left.count() % 1000000000))) == ReturnCode_t::RETCODE_OK;
+  if (left.count() <= 0) return;
+  m.session_writer->wait_for_acknowledgments(
+      eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(left.count() / 1000000000),
+                                     static_cast<std::uint32_t>(left.count() % 1000000000)));
 }
 
 bool Endpoint::wait_for_peer_start(std::int64_t start_unix_ns, std::chrono::milliseconds timeout,

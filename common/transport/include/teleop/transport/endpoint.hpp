@@ -82,8 +82,7 @@ class Endpoint {
   bool wait_matched(std::chrono::milliseconds timeout, const std::atomic<bool>& stop);
   /// Waits (bounded) until the other side has acknowledged this side's digest, so that it learns
   /// why this side leaves (a refused mismatch).
-  /// True if it was acknowledged within the timeout.
-  bool flush_session(std::chrono::milliseconds timeout);
+  void flush_session(std::chrono::milliseconds timeout);
   /// Re-publishes this side's digest (e.g. with the agreed start time).
   void update_session(const SessionDigest& mine);
 
