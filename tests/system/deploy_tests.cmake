@@ -16,21 +16,17 @@ add_test(NAME compose_config_valid
 set_tests_properties(compose_config_valid PROPERTIES
   LABELS system TIMEOUT 60 SKIP_RETURN_CODE 77)
 
-add_test(NAME netns_two_hosts
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_pair_test.sh
-          ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/netns_two_hosts
-          $<TARGET_FILE:teleop-report>)
-set_tests_properties(netns_two_hosts PROPERTIES
-  LABELS system TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
-  ENVIRONMENT "RUN_PAIR_TIMEOUT=200"
-  # What run-pair.sh runs: ${PROJECT_BINARY_DIR}/master/teleop-master and slave/teleop-slave.
-  REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>")
-
-add_test(NAME netns_two_hosts_secured
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_pair_test.sh
-          ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/netns_two_hosts_secured
-          $<TARGET_FILE:teleop-report>)
-set_tests_properties(netns_two_hosts_secured PROPERTIES
-  LABELS system TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
-  ENVIRONMENT "RUN_PAIR_TIMEOUT=200;NETNS_SECURED=1"
-  REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>")
+# One run-pair.sh system test; `secured` 1 sets NETNS_SECURED for netns_pair_test.sh.
+function(teleop_netns_test name secured)
+  add_test(NAME ${name}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_pair_test.sh
+            ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/${name}
+            $<TARGET_FILE:teleop-report>)
+  set_tests_properties(${name} PROPERTIES
+    LABELS system TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
+    ENVIRONMENT "RUN_PAIR_TIMEOUT=200;NETNS_SECURED=${secured}"
+    # What run-pair.sh runs: ${PROJECT_BINARY_DIR}/master/teleop-master and slave/teleop-slave.
+    REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>")
+endfunction()
+teleop_netns_test(netns_two_hosts 0)
+teleop_netns_test(netns_two_hosts_secured 1)

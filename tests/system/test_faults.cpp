@@ -15,6 +15,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "command.hpp"
 #include "teleop/core/json.hpp"
 #include "teleop/recording/recording.hpp"
 
@@ -27,23 +28,13 @@ using teleop::recording::StepRecord;
 const fs::path kOut = fs::path(TELEOP_BINARY_DIR) / "test-out" / "faults";
 const std::string kCase1 = TELEOP_SOURCE_DIR "/deploy/scenarios/case1_free_motion.pbtxt";
 
-struct CommandResult {
-  int exit_code;
-  std::string output;
-};
+using teleop::testing::CommandResult;
 
 CommandResult run(const std::string& script) {
   fs::create_directories(kOut);
   const fs::path file = kOut / ("script-" + std::to_string(getpid()) + ".sh");
   std::ofstream(file) << "set -u\n" << script << "\n";
-  CommandResult r{-1, ""};
-  FILE* p = popen(("timeout 170 bash " + file.string() + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return teleop::testing::run_command("timeout 170 bash " + file.string() + " 2>&1");
 }
 
 // DDS domain ids go up to 232: at most 69 * 3 + 10 + 4 = 221 here.

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "command.hpp"
 #include "teleop/core/json.hpp"
 
 namespace {
@@ -20,20 +21,10 @@ using teleop::json::Json;
 const fs::path kOut = fs::path(TELEOP_BINARY_DIR) / "test-out" / "networked";
 const std::string kCase1 = TELEOP_SOURCE_DIR "/deploy/scenarios/case1_free_motion.pbtxt";
 
-struct CommandResult {
-  int exit_code;
-  std::string output;
-};
+using teleop::testing::CommandResult;
 
 CommandResult run(const std::string& cmd) {
-  CommandResult r{-1, ""};
-  FILE* p = popen(("timeout 150 bash -c '" + cmd + "' 2>&1").c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return teleop::testing::run_command("timeout 150 bash -c '" + cmd + "' 2>&1");
 }
 
 int domain(int k) { return static_cast<int>(getpid() % 90) * 2 + 20 + k; }

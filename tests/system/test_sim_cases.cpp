@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "command.hpp"
 #include "teleop/core/json.hpp"
 
 namespace {
@@ -19,21 +20,11 @@ using teleop::json::Json;
 const std::string kScenarios = TELEOP_SOURCE_DIR "/deploy/scenarios/";
 const fs::path kOut = fs::path(TELEOP_BINARY_DIR) / "test-out" / "system";
 
-struct CommandResult {
-  int exit_code;
-  std::string output;  // stdout + stderr
-};
+using teleop::testing::CommandResult;
 
+// stdout + stderr, bounded in time.
 CommandResult run(const std::string& cmd) {
-  std::string full = "timeout 120 " + cmd + " 2>&1";
-  CommandResult r{-1, ""};
-  FILE* p = popen(full.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return teleop::testing::run_command("timeout 120 " + cmd + " 2>&1");
 }
 
 std::string slurp(const fs::path& p) {
