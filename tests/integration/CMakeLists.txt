@@ -9,7 +9,7 @@ gtest_discover_tests(test_shim DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS integration TIMEOUT 120 RUN_SERIAL TRUE)
 
 add_executable(test_endpoint test_endpoint.cpp)
-target_link_libraries(test_endpoint PRIVATE teleop::transport teleop::idl fastrtps GTest::gtest_main
+target_link_libraries(test_endpoint PRIVATE teleop::transport teleop::idl teleop::test_support fastrtps GTest::gtest_main
                                             teleop::warnings)
 gtest_discover_tests(test_endpoint DISCOVERY_MODE PRE_TEST PROPERTIES LABELS integration TIMEOUT 60)
 

@@ -31,3 +31,18 @@ target_compile_definitions(test_faults PRIVATE
 add_dependencies(test_faults teleop-master teleop-slave teleop-report)
 gtest_discover_tests(test_faults DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS system TIMEOUT 200 RUN_SERIAL TRUE)
+
+# An unauthenticated participant that forges and mutates samples (issue 9), and the tests that
+# run it against a real pair; also a peer's clean exit and the survivor's hold.
+add_executable(teleop-intruder teleop_intruder.cpp)
+target_link_libraries(teleop-intruder PRIVATE teleop::idl teleop::test_support fastrtps CLI11::CLI11 teleop::warnings)
+add_executable(test_hostile test_hostile.cpp)
+target_link_libraries(test_hostile PRIVATE teleop::test_support teleop::recording GTest::gtest_main
+                                           teleop::warnings)
+target_compile_definitions(test_hostile PRIVATE
+  TELEOP_MASTER_BIN="$<TARGET_FILE:teleop-master>"
+  TELEOP_SLAVE_BIN="$<TARGET_FILE:teleop-slave>"
+  TELEOP_INTRUDER_BIN="$<TARGET_FILE:teleop-intruder>")
+add_dependencies(test_hostile teleop-master teleop-slave teleop-intruder)
+gtest_discover_tests(test_hostile DISCOVERY_MODE PRE_TEST
+  PROPERTIES LABELS system TIMEOUT 200 RUN_SERIAL TRUE)

@@ -11,6 +11,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -68,6 +70,35 @@ double tv_s(const timeval& t) {
   return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec);
 }
 
+// When this side first saw the peer go, and how long after that its safe hold began (the first
+// hold entry at or after the notice); null when the peer never went.
+std::string peer_gone_json(const transport::PeerGoneNotice& g, std::int64_t start_mono,
+                           std::int64_t end_mono, const std::int64_t* holds, std::size_t n) {
+  // A peer that leaves after this side's loop ended (the normal end of a run) is not news.
+  if (g.reason == transport::PeerGone::kNone || g.mono_ns > end_mono) return "null";
+  double hold_after_ms = NAN;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (holds[i] >= g.mono_ns) {
+      hold_after_ms = static_cast<double>(holds[i] - g.mono_ns) * 1e-6;
+      break;
+    }
+  }
+  // Already holding (e.g. the age watchdog came first): the hold began before the notice.
+  if (!std::isfinite(hold_after_ms) && n > 0 && holds[n - 1] < g.mono_ns) hold_after_ms = 0.0;
+  return std::string("{\"reason\": \"") + transport::to_string(g.reason) +
+         "\", \"t_s\": " + num(static_cast<double>(g.mono_ns - start_mono) * 1e-9) +
+         ", \"unix_ns\": " + std::to_string(g.unix_ns) +
+         ", \"hold_after_notice_ms\": " + num(hold_after_ms) + "}";
+}
+
+// Which signal stopped this side, and when (CLOCK_REALTIME); null when it ran to the end.
+std::string stopped_json(const SideOptions& o) {
+  const int sig = o.stop_signal ? o.stop_signal->load() : 0;
+  if (!o.stop->load() || sig == 0) return "null";
+  return std::string("{\"signal\": \"") + (sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "other") +
+         "\", \"unix_ns\": " + std::to_string(o.stop_unix_ns ? o.stop_unix_ns->load() : 0) + "}";
+}
+
 // What the control thread shares with the status line (relaxed atomics only).
 struct Live {
   std::atomic<std::int64_t> k{0};
@@ -76,6 +107,7 @@ struct Live {
   std::atomic<int> mode{0};  // control::SafetyMode
   std::atomic<std::uint64_t> holds{0}, limit_steps{0};
   std::atomic<bool> done{false};
+  std::atomic<std::int64_t> end_mono{0};  // when the loop ended (CLOCK_MONOTONIC)
 };
 
 template <int N>
@@ -147,6 +179,8 @@ int run_dof(const SideOptions& o) {
     ep.flush_session(std::chrono::seconds(3));  // let the other side see why
     return 2;
   }
+  // From here on only this participant's state writer is heard (DESIGN.md section 6).
+  ep.pin_peer(*peer);
   if (!ep.wait_matched(timeout, *o.stop)) {
     if (o.stop->load()) return 130;
     std::fprintf(stderr,
@@ -186,6 +220,7 @@ int run_dof(const SideOptions& o) {
   mine.start_unix_ns = start_rt;
   ep.update_session(mine);
   const std::int64_t start_mono = mono_ns() + (start_rt - ep.clock().now_ns());
+  ep.set_session_clock(start_mono, period_ns);
   // Joining late: the first step far enough ahead to set up the threads and lock the memory
   // (0.5 s).
   const std::int64_t now0 = mono_ns();
@@ -231,8 +266,10 @@ int run_dof(const SideOptions& o) {
   sem_t pub_sem;
   sem_init(&pub_sem, 0, 0);
   Live live;
-  std::atomic<bool> publisher_stop{false};
   std::uint64_t log_dropped = 0;
+  // When the safe hold began (CLOCK_MONOTONIC), for the delay from a peer's exit to the hold.
+  std::array<std::int64_t, 64> hold_began_mono{};
+  std::size_t holds_seen = 0;
 
   // Control thread: the only real-time one. No allocation, lock, log or throw inside the loop.
   std::thread control([&] {
@@ -241,6 +278,7 @@ int run_dof(const SideOptions& o) {
     transport::StateSample out;
     StepLog log;
     std::int64_t misses = 0;
+    control::SafetyMode prev_mode = control::SafetyMode::kNormal;
     for (std::int64_t k = k_first; k < steps; ++k) {
       const std::int64_t deadline = start_mono + k * period_ns;
       const timespec ts = to_timespec(deadline);
@@ -250,6 +288,10 @@ int run_dof(const SideOptions& o) {
       if (lateness > period_ns) ++misses;
       loop.step(k, now, ep.peer_lost(), ep.inbox(), out, log);
       log.lateness_ns = lateness;
+      if (log.mode == control::SafetyMode::kHold && prev_mode != control::SafetyMode::kHold &&
+          holds_seen < hold_began_mono.size())
+        hold_began_mono[holds_seen++] = now;
+      prev_mode = log.mode;
       if (pub_q.push(out)) sem_post(&pub_sem);
       if (!log_q.push(log)) ++log_dropped;
       double me = 0.0;
@@ -267,6 +309,7 @@ int run_dof(const SideOptions& o) {
           std::memory_order_relaxed);
       if (o.stop->load(std::memory_order_relaxed)) break;
     }
+    live.end_mono.store(mono_ns());
     live.done.store(true);
     sem_post(&pub_sem);
   });
@@ -281,15 +324,25 @@ int run_dof(const SideOptions& o) {
       std::fprintf(stderr, "%s: warning: mlockall failed (%s)\n", name, std::strerror(errno));
   }
 
-  // Publisher: DDS writes take locks, so they happen here, woken per sample.
+  // Publisher: DDS writes take locks, so they happen here, woken per sample. Stopped by a
+  // signal, it ends with a last sample that says so and removes the writer: the peer holds at
+  // once instead of driving on the ageing sample until its watchdog.
   std::thread publisher([&] {
     pthread_setname_np(pthread_self(), "publisher");
     transport::StateSample s;
+    bool any = false;
     while (true) {
       sem_wait(&pub_sem);
-      while (pub_q.pop(&s, 1) == 1) ep.publish(s);
+      while (pub_q.pop(&s, 1) == 1) {
+        ep.publish(s);
+        any = true;
+      }
       if (live.done.load()) {
-        while (pub_q.pop(&s, 1) == 1) ep.publish(s);
+        while (pub_q.pop(&s, 1) == 1) {
+          ep.publish(s);
+          any = true;
+        }
+        if (o.stop->load() && any) ep.announce_shutdown(s);
         return;
       }
     }
@@ -393,9 +446,18 @@ int run_dof(const SideOptions& o) {
   });
 
   // Status line, 2 Hz, on stderr.
+  const char* other = master ? "slave" : "master";
+  bool told_gone = false;
   while (!live.done.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     if (o.quiet || mono_ns() < start_mono) continue;
+    if (const transport::PeerGoneNotice g = ep.first_peer_gone();
+        !told_gone && g.reason != transport::PeerGone::kNone) {
+      told_gone = true;
+      std::fprintf(stderr, "%s: the %s left at t = %.3f s (%s); holding until it rejoins\n", name,
+                   other, static_cast<double>(g.mono_ns - start_mono) * 1e-9,
+                   transport::to_string(g.reason));
+    }
     const transport::EndpointCounters c = ep.counters();
     const transport::ClockSyncEstimate ce = ep.clock_estimate();
     const netem::ShimStats ss = ep.shim().stats();
@@ -490,6 +552,12 @@ int run_dof(const SideOptions& o) {
        << ", \"position_limit_steps\": " << sf.position_limit_steps
        << ", \"dds_deadline_missed\": " << c.deadline_missed
        << ", \"dds_liveliness_lost\": " << c.liveliness_lost << "},\n"
+       << "  \"peer_gone\": " << peer_gone_json(ep.first_peer_gone(), start_mono, live.end_mono.load(),
+                                               hold_began_mono.data(), holds_seen)
+       << ",\n"
+       << "  \"stopped\": " << stopped_json(o) << ",\n"
+       << "  \"foreign_sessions\": " << c.foreign_sessions << ",\n"
+       << "  \"peer_adoptions\": " << c.peer_adoptions << ",\n"
        << "  \"samples_rejected\": " << c.rejected_total() << ",\n"
        << "  \"rejected\": {";
   for (int r = 1; r < transport::kRejectKinds; ++r) {

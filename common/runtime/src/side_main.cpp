@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
+#include <ctime>
 #include <iostream>
 
 #include "teleop/runtime/side.hpp"
@@ -11,7 +12,18 @@
 namespace teleop::runtime {
 namespace {
 std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop.store(true); }
+std::atomic<int> g_signal{0};
+std::atomic<std::int64_t> g_signal_unix_ns{0};
+// Async-signal-safe: lock-free atomics and clock_gettime only.
+extern "C" void on_signal(int sig) {
+  if (g_signal.load() == 0) {
+    timespec ts{};
+    clock_gettime(CLOCK_REALTIME, &ts);
+    g_signal_unix_ns.store(static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec);
+    g_signal.store(sig);
+  }
+  g_stop.store(true);
+}
 }  // namespace
 
 int side_main(int argc, char** argv, transport::Side side) {
@@ -91,6 +103,8 @@ int side_main(int argc, char** argv, transport::Side side) {
   o.inject_clock_offset_ns = static_cast<std::int64_t>(offset_ms * 1e6);
   o.try_realtime = !no_rt;
   o.stop = &g_stop;
+  o.stop_signal = &g_signal;
+  o.stop_unix_ns = &g_signal_unix_ns;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   try {

@@ -19,6 +19,12 @@ const char* to_string(Reject r) noexcept {
       return "old_seq";
     case Reject::kTime:
       return "timestamp";
+    case Reject::kSeqAhead:
+      return "seq_ahead";
+    case Reject::kForeignWriter:
+      return "foreign_writer";
+    case Reject::kBeforeSession:
+      return "before_session";
   }
   return "unknown";
 }
@@ -38,7 +44,8 @@ bool within(const std::array<double, kMaxJoints>& v, std::uint32_t dof, double l
 }  // namespace
 
 Reject check_sample(const StateSample& s, const SampleLimits& lim, bool have_last,
-                    std::uint64_t last_seq, std::int64_t clock_offset_ns) noexcept {
+                    std::uint64_t last_seq, std::int64_t clock_offset_ns,
+                    std::uint64_t max_seq) noexcept {
   if (s.dof != lim.dof) return Reject::kWrongDof;
   bool finite = true;
   const bool ok = within(s.q, s.dof, lim.max_abs_q_rad, finite) &&
@@ -47,11 +54,21 @@ Reject check_sample(const StateSample& s, const SampleLimits& lim, bool have_las
                   within(s.tau, s.dof, lim.max_abs_tau_nm, finite);
   if (!finite) return Reject::kNotFinite;
   if (!ok) return Reject::kMagnitude;
+  if (s.seq > max_seq) return Reject::kSeqAhead;
   if (have_last && s.seq <= last_seq) return Reject::kOldSeq;
   // The sender's stamp in our clock: t_send - offset (offset = remote - local).
   const std::int64_t age = s.t_recv_ns - (s.t_send_ns - clock_offset_ns);
   if (age < -lim.max_future_ns || age > lim.max_age_ns) return Reject::kTime;
   return Reject::kNone;
+}
+
+std::int64_t max_plausible_seq(std::int64_t now_mono_ns, std::int64_t start_mono_ns,
+                               std::int64_t period_ns, std::int64_t max_future_ns) noexcept {
+  if (period_ns <= 0) return INT64_MAX;
+  // Floor division: before step 0 the current step is negative.
+  const std::int64_t d = now_mono_ns - start_mono_ns + max_future_ns;
+  const std::int64_t k = d >= 0 ? d / period_ns : -((-d + period_ns - 1) / period_ns);
+  return k < 0 ? -1 : k;
 }
 
 }  // namespace teleop::transport

@@ -28,6 +28,8 @@ struct SideOptions {
   bool try_realtime = true;                 ///< SCHED_FIFO and mlockall (a failure is a warning)
   transport::SecurityOptions security;      ///< DDS-Security (scenario `security`, --security-dir)
   const std::atomic<bool>* stop = nullptr;  ///< set by SIGINT/SIGTERM
+  const std::atomic<int>* stop_signal = nullptr;            ///< which one (side.json)
+  const std::atomic<std::int64_t>* stop_unix_ns = nullptr;  ///< when (CLOCK_REALTIME)
 };
 
 /// Runs the side to the end of the scenario (or until *stop). Returns the exit code: 0 done,

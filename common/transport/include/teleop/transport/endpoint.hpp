@@ -35,7 +35,18 @@ struct SessionDigest {
   /// The session's loop start (CLOCK_REALTIME): 0 not yet known, -1 (slave) ready for the
   /// master's proposal, > 0 the agreed start (a restarted side rejoins at it).
   std::int64_t start_unix_ns = 0;
+  /// Who published it (received digests only): the RTPS GUID prefix of its participant.
+  std::array<std::uint8_t, 12> participant{};
 };
+
+/// Why this side holds on the peer at once, before the age watchdog (DESIGN.md section 6).
+enum class PeerGone : std::uint8_t {
+  kNone,
+  kShutdown,    ///< its last sample said it is stopping
+  kUnmatched,   ///< its state writer went away (a clean exit, or its participant was deleted)
+  kLiveliness,  ///< its writer's liveliness lease expired (a crash, a cut link)
+};
+const char* to_string(PeerGone g) noexcept;
 
 struct EndpointOptions {
   int domain = 0;
@@ -58,7 +69,17 @@ struct EndpointCounters {
   std::uint64_t received = 0, accepted = 0;
   std::array<std::uint64_t, kRejectKinds> rejected{};
   std::uint64_t deadline_missed = 0, liveliness_lost = 0;  ///< DDS reports on the state reader
+  /// Session digests from participants other than the pinned peer, after the handshake (ignored).
+  std::uint64_t foreign_sessions = 0;
+  std::uint64_t peer_adoptions = 0;  ///< a restarted peer taken on through the rejoin handshake
   std::uint64_t rejected_total() const noexcept;
+};
+
+/// When this side first saw the pinned peer go in this run (PeerGone::kNone: never).
+struct PeerGoneNotice {
+  PeerGone reason = PeerGone::kNone;
+  std::int64_t mono_ns = 0;  ///< CLOCK_MONOTONIC when this side learnt it
+  std::int64_t unix_ns = 0;  ///< CLOCK_REALTIME then (this process's clock, no injected offset)
 };
 
 class Endpoint {
@@ -86,9 +107,24 @@ class Endpoint {
   /// Re-publishes this side's digest (e.g. with the agreed start time).
   void update_session(const SessionDigest& mine);
 
+  /// Pins the peer: from now on state samples are accepted only from the state writer of the
+  /// participant that published `peer` (a digest wait_for_peer returned), and session digests
+  /// of other participants change nothing. A restarted peer replaces it only through the rejoin
+  /// handshake: a digest that matches this side's and carries the agreed start, taken only once
+  /// the pinned peer is gone (it announced its shutdown, its writer unmatched or lost liveliness,
+  /// or it has been silent for longer than the watchdog age).
+  void pin_peer(const SessionDigest& peer);
+  /// The session clock for the seq bound: step 0 at `start_mono_ns` (CLOCK_MONOTONIC), one step
+  /// per `period_ns`. A sample whose seq is beyond the current step plus limits.max_future_ns is
+  /// rejected (seq_ahead). Call once the start is agreed.
+  void set_session_clock(std::int64_t start_mono_ns, std::int64_t period_ns);
+
   /// Publishes one state sample (stamps t_send_ns now). Not for the real-time thread: DDS takes
   /// locks; the side's publisher thread calls it.
   void publish(StateSample& s);
+  /// Stops publishing state: publishes `last` once more with kFlagShuttingDown (a higher seq),
+  /// then deletes the state writer, so the peer holds at once instead of on the age watchdog.
+  void announce_shutdown(StateSample last);
 
   /// The newest accepted remote sample (reader: the control thread).
   Mailbox<StateSample>& inbox() noexcept;
@@ -96,11 +132,12 @@ class Endpoint {
   ClockSyncEstimate clock_estimate() const noexcept;
   const RealtimeClock& clock() const noexcept;
   netem::Shim& shim() noexcept;
-  /// Whether the remote state writer is currently matched (false after the peer died).
+  /// Whether the pinned peer's state writer is matched and has not said it is going.
   bool peer_alive() const noexcept;
-  /// DDS's verdict for the watchdog: the requested deadline was missed since the last accepted
-  /// sample, or the remote writer's liveliness is lost. Real-time safe (one atomic load).
+  /// The watchdog's DDS verdict: the requested deadline was missed since the last accepted
+  /// sample, or the pinned peer is gone (PeerGone). Real-time safe (atomic loads).
   bool peer_lost() const noexcept;
+  PeerGoneNotice first_peer_gone() const noexcept;
 
   struct Impl;
 

@@ -25,9 +25,25 @@ struct StateSample {
   std::int64_t offset_est_ns = 0;  ///< the clock-offset estimate used for it
 };
 
-/// Why a received sample was rejected.
-enum class Reject : std::uint8_t { kNone, kNotFinite, kWrongDof, kMagnitude, kOldSeq, kTime };
-inline constexpr int kRejectKinds = 6;
+/// Status flags of a sample (the IDL's kFlag* constants; endpoint.cpp checks they agree).
+inline constexpr std::uint32_t kFlagSafeHold = 1;
+/// The sender's last sample: it is stopping (SIGINT, SIGTERM) and its writer goes next.
+inline constexpr std::uint32_t kFlagShuttingDown = 2;
+
+/// Why a received sample was rejected. The first two are decided by who wrote it, before any
+/// check that keeps state; the rest by check_sample().
+enum class Reject : std::uint8_t {
+  kNone,
+  kNotFinite,
+  kWrongDof,
+  kMagnitude,
+  kOldSeq,
+  kTime,
+  kSeqAhead,       ///< seq beyond the session clock's current step plus the allowed clock error
+  kForeignWriter,  ///< not the writer of the peer this side completed the handshake with
+  kBeforeSession,  ///< arrived before the handshake named a peer
+};
+inline constexpr int kRejectKinds = 9;
 const char* to_string(Reject r) noexcept;
 
 /// Limits of a plausible sample.
@@ -41,9 +57,19 @@ struct SampleLimits {
   std::int64_t max_age_ns = 60'000'000'000;     ///< or older than this (after clock offset)
 };
 
-/// Checks a sample against the limits and the newest accepted sequence number (`last_seq`,
-/// `have_last` false before the first). noexcept; the DDS listener calls it for every sample.
+/// Checks a sample against the limits, the newest accepted sequence number of its writer
+/// (`last_seq`, `have_last` false before the first) and the largest step the session clock
+/// allows (`max_seq`: the current step plus the allowed clock error; seq is the global step
+/// index). A rejected sample never moves `last_seq`. noexcept; the DDS listener calls it for
+/// every sample of the pinned writer.
 Reject check_sample(const StateSample& s, const SampleLimits& limits, bool have_last,
-                    std::uint64_t last_seq, std::int64_t clock_offset_ns) noexcept;
+                    std::uint64_t last_seq, std::int64_t clock_offset_ns,
+                    std::uint64_t max_seq = UINT64_MAX) noexcept;
+
+/// The largest plausible seq at `now_mono_ns` of a session whose step 0 was at `start_mono_ns`:
+/// the current step plus `max_future_ns` of clock error; -1 (every seq is ahead) when even that is
+/// before step 0.
+std::int64_t max_plausible_seq(std::int64_t now_mono_ns, std::int64_t start_mono_ns,
+                               std::int64_t period_ns, std::int64_t max_future_ns) noexcept;
 
 }  // namespace teleop::transport

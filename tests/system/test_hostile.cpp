@@ -1,0 +1,248 @@
+// A real Case 1 pair on loopback against an unauthenticated participant on its domain
+// (teleop-intruder, security off: the default), and against its own peer leaving (issue 9):
+// - one plausible sample with seq 10^12, a plausible stream ahead of the real master at 1 kHz
+//   for 5 s, foreign SessionInfo digests mid-run, 10 000 mutated samples: none reaches the
+//   slave's controller, each is counted under its reason, the pair's outcome is the run's
+//   without the attack;
+// - SIGINT / SIGTERM of either side: the survivor holds within 50 ms of learning it, not on the
+//   age watchdog 2.5 s later.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include "command.hpp"
+#include "teleop/core/json.hpp"
+#include "teleop/recording/recording.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using teleop::json::Json;
+using teleop::testing::CommandResult;
+
+const fs::path kOut = fs::path(TELEOP_BINARY_DIR) / "test-out" / "hostile";
+const std::string kCase1 = TELEOP_SOURCE_DIR "/deploy/scenarios/case1_free_motion.pbtxt";
+constexpr double kDuration = 15.0;  // s; the late window is t >= 10 s
+
+// DDS domain ids go up to 232: at most 59 * 3 + 40 + 2 = 219 here.
+int domain(int k) { return static_cast<int>(getpid() % 60) * 3 + 40 + k; }
+
+CommandResult run_script(const std::string& name, const std::string& script) {
+  fs::create_directories(kOut);
+  const fs::path file = kOut / (name + ".sh");
+  std::ofstream(file) << "set -u\n" << script << "\n";
+  return teleop::testing::run_command("timeout 170 bash " + file.string() + " 2>&1");
+}
+
+std::string side_cmd(const char* side, int dom, const fs::path& out) {
+  const std::string bin = std::string(side) == "master" ? TELEOP_MASTER_BIN : TELEOP_SLAVE_BIN;
+  char d[32];
+  std::snprintf(d, sizeof d, "%g", kDuration);
+  return bin + " --scenario " + kCase1 + " --domain " + std::to_string(dom) +
+         " --peer 127.0.0.1 --interface 127.0.0.1 --wait-timeout 30 --duration " + d + " --out " +
+         out.string();
+}
+
+// Bash: wait (bounded, polling the status line) until `log` shows t >= `t` seconds.
+std::string wait_for_t(const fs::path& log, int t) {
+  return "for i in $(seq 1 600); do awk -v T=" + std::to_string(t) +
+         " '{for(i=1;i<=NF;i++) if ($i ~ /^t=/) {v=$i; sub(/^t=/,\"\",v); if (v==\"\") v=$(i+1); "
+         "split(v,a,\"/\"); if (a[1]+0 >= T) f=1}} END{exit !f}' " +
+         log.string() + " 2>/dev/null && break; sleep 0.05; done\n";
+}
+
+struct PairRun {
+  CommandResult result;
+  Json master, slave;  // side.json
+  double slave_late_rms = NAN, master_late_rms = NAN;
+};
+
+// A Case 1 pair; `during` runs once the master's status line shows t >= 3 s.
+PairRun run_pair(const std::string& name, int dom, const std::string& during) {
+  const fs::path dir = kOut / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string script = side_cmd("slave", dom, dir / "slave") + " 2> " +
+                             (dir / "slave.log").string() + " & s=$!\n" +
+                             side_cmd("master", dom, dir / "master") + " 2> " +
+                             (dir / "master.log").string() + " & m=$!\n" +
+                             wait_for_t(dir / "master.log", 3) + during +
+                             "\nwait $m; e1=$?; wait $s; e2=$?; echo codes $e1 $e2\n";
+  PairRun r;
+  r.result = run_script(name, script);
+  const auto read = [&](const char* side) {
+    return teleop::json::read_json_file((dir / side / "side.json").string());
+  };
+  r.master = read("master");
+  r.slave = read("slave");
+  r.master_late_rms =
+      teleop::json::read_json_file((dir / "master" / "metrics.json").string())["rms_error_late_rad"]
+          .num();
+  r.slave_late_rms =
+      teleop::json::read_json_file((dir / "slave" / "metrics.json").string())["rms_error_late_rad"]
+          .num();
+  return r;
+}
+
+std::string intruder(int dom, const std::string& args) {
+  return std::string(TELEOP_INTRUDER_BIN) + " --domain " + std::to_string(dom) + " " + args;
+}
+
+// The slave's run without any intruder, once per test binary (networked runs are real time).
+const PairRun& baseline() {
+  static const PairRun r = run_pair("baseline", domain(0), "");
+  return r;
+}
+
+// "As without the attack": the late RMS error of a networked Case 1 run varies from run to run
+// with the scheduling of the two processes (the delays themselves are seeded). Over the runs of
+// this file and test_networked it stayed within 0.0045-0.0075 rad; the slave that lost its
+// master to a forged seq ended at 0.70 rad. A margin of 40 % of the baseline plus 1 mrad covers
+// the spread and is 60 times smaller than the failure.
+void expect_as_baseline(const PairRun& r, const char* what) {
+  const PairRun& b = baseline();
+  ASSERT_NE(b.result.output.find("codes 0 0"), std::string::npos) << b.result.output;
+  EXPECT_NEAR(r.slave_late_rms, b.slave_late_rms, 0.4 * b.slave_late_rms + 0.001) << what;
+  EXPECT_NEAR(r.master_late_rms, b.master_late_rms, 0.4 * b.master_late_rms + 0.001) << what;
+  EXPECT_EQ(r.slave["safety"]["hold_entries"].num(), 0) << what << ": the slave held";
+  EXPECT_EQ(r.master["safety"]["hold_entries"].num(), 0) << what << ": the master held";
+  std::printf("%s: late rms error slave %.4f rad (baseline %.4f), master %.4f (%.4f); holds "
+              "slave %.0f, master %.0f\n",
+              what, r.slave_late_rms, b.slave_late_rms, r.master_late_rms, b.master_late_rms,
+              r.slave["safety"]["hold_entries"].num(), r.master["safety"]["hold_entries"].num());
+}
+
+std::string reasons(const Json& side) {
+  std::string s;
+  for (const auto& [k, v] : side["rejected"].object) {
+    if (v.num() > 0) s += " " + k + " " + std::to_string(static_cast<long long>(v.num()));
+  }
+  return s.empty() ? " none" : s;
+}
+
+TEST(Hostile, OneSampleWithSeqTenToTheTwelve) {
+  const int dom = domain(1);
+  const PairRun r = run_pair("seq-jump", dom, intruder(dom, "--mode seq-jump"));
+  ASSERT_NE(r.result.output.find("codes 0 0"), std::string::npos) << r.result.output;
+  ASSERT_NE(r.result.output.find("seq-jump: wrote seq 10^12"), std::string::npos)
+      << r.result.output;
+  EXPECT_GE(r.slave["rejected"]["foreign_writer"].num(), 1) << "the forged sample was counted";
+  EXPECT_EQ(r.slave["rejected"]["old_seq"].num(), 0) << "genuine samples were refused";
+  EXPECT_EQ(r.slave["controller_seq_violations"].num(), 0);
+  std::printf("seq 10^12: slave rejected%s\n", reasons(r.slave).c_str());
+  expect_as_baseline(r, "seq 10^12");
+}
+
+TEST(Hostile, APlausibleStreamAheadOfTheMasterAt1kHzFor5s) {
+  const int dom = domain(1);
+  const PairRun r =
+      run_pair("stream", dom, intruder(dom, "--mode stream --rate 1000 --seconds 5 --ahead 1000"));
+  ASSERT_NE(r.result.output.find("codes 0 0"), std::string::npos) << r.result.output;
+  const std::size_t at = r.result.output.find("stream: wrote ");
+  ASSERT_NE(at, std::string::npos) << r.result.output;
+  const double written = std::stod(r.result.output.substr(at + 14));
+  EXPECT_GT(written, 4000);
+  // 0 accepted: every sample the slave took beyond the master's own is one of the intruder's,
+  // refused; the master's own samples were all that was accepted.
+  const double accepted = r.slave["samples_received"].num() - r.slave["samples_rejected"].num();
+  const double master_sent = r.master["steps"].num();
+  EXPECT_LE(accepted, master_sent) << "more samples accepted than the master sent";
+  EXPECT_GE(r.slave["rejected"]["foreign_writer"].num(), 0.9 * written);
+  EXPECT_EQ(r.slave["rejected"]["old_seq"].num(), 0);
+  std::printf("stream: intruder wrote %.0f, slave rejected%s; accepted %.0f of the master's %.0f "
+              "steps\n",
+              written, reasons(r.slave).c_str(), accepted, master_sent);
+  expect_as_baseline(r, "plausible stream");
+}
+
+TEST(Hostile, ForeignSessionInfoMidRunChangesNothing) {
+  const int dom = domain(1);
+  const PairRun r = run_pair("session", dom, intruder(dom, "--mode session"));
+  ASSERT_NE(r.result.output.find("codes 0 0"), std::string::npos) << r.result.output;
+  ASSERT_NE(r.result.output.find("summary: session digests 3"), std::string::npos)
+      << r.result.output;
+  EXPECT_GE(r.slave["foreign_sessions"].num(), 3);
+  EXPECT_EQ(r.slave["peer_adoptions"].num(), 0);
+  EXPECT_EQ(r.master["peer_adoptions"].num(), 0);
+  EXPECT_EQ(r.slave["steps"].num(), kDuration * 1000);
+  EXPECT_EQ(r.master["steps"].num(), kDuration * 1000);
+  // The same start on both sides, as agreed before the intruder spoke.
+  const auto start = [&](const char* side) {
+    return teleop::recording::read((kOut / "session" / side / "recording.pb").string())
+        .header.start_unix_ns;
+  };
+  EXPECT_EQ(start("master"), start("slave"));
+  const std::size_t at = r.result.output.find("real start ");
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_EQ(std::stoll(r.result.output.substr(at + 11)), start("slave"));
+  std::printf("foreign SessionInfo x3: slave ignored %.0f, master %.0f; both ran %.0f steps from "
+              "the same start\n",
+              r.slave["foreign_sessions"].num(), r.master["foreign_sessions"].num(),
+              r.slave["steps"].num());
+  expect_as_baseline(r, "foreign SessionInfo");
+}
+
+TEST(Hostile, FuzzCampaignOf10000MutatedSamples) {
+  const int dom = domain(1);
+  const PairRun r =
+      run_pair("fuzz", dom, intruder(dom, "--mode fuzz --count 10000 --rate 2000 --seed 7"));
+  ASSERT_NE(r.result.output.find("codes 0 0"), std::string::npos) << r.result.output;
+  ASSERT_NE(r.result.output.find("fuzz: wrote 10000"), std::string::npos) << r.result.output;
+  EXPECT_GE(r.slave["rejected"]["foreign_writer"].num(), 9000);
+  EXPECT_EQ(r.slave["rejected"]["old_seq"].num(), 0);
+  EXPECT_EQ(r.slave["controller_seq_violations"].num(), 0);
+  std::printf("fuzz 10000: slave rejected%s\n", reasons(r.slave).c_str());
+  expect_as_baseline(r, "fuzz campaign");
+}
+
+// SIGINT or SIGTERM to one side at t = 4 s: the survivor learns it from the middleware (the
+// shutdown sample or the writer's unmatch) and holds within 50 ms of that.
+void peer_exit(const char* victim, const char* signal, int dom) {
+  const bool victim_master = std::string(victim) == "master";
+  const char* survivor = victim_master ? "slave" : "master";
+  const std::string name = std::string("exit-") + victim + "-" + signal;
+  const fs::path dir = kOut / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path vlog = dir / (std::string(victim) + ".log");
+  const std::string script =
+      side_cmd(survivor, dom, dir / survivor) + " 2> " + (dir / survivor).string() +
+      ".log & s=$!\n" + side_cmd(victim, dom, dir / victim) + " 2> " + vlog.string() +
+      " & v=$!\n" + wait_for_t(vlog, 4) + "kill -" + signal +
+      " $v; wait $v; echo victim-exit $?\nwait $s; echo survivor-exit $?\n";
+  const CommandResult r = run_script(name, script);
+  ASSERT_NE(r.output.find("victim-exit 130"), std::string::npos) << r.output;
+  ASSERT_NE(r.output.find("survivor-exit 0"), std::string::npos) << r.output;
+  const Json v = teleop::json::read_json_file((dir / victim / "side.json").string());
+  const Json s = teleop::json::read_json_file((dir / survivor / "side.json").string());
+  ASSERT_TRUE((v["stopped"].type == Json::Type::kObject)) << "the victim's side.json names its signal";
+  EXPECT_EQ(v["stopped"]["signal"].str, std::string("SIG") + signal);
+  ASSERT_TRUE((s["peer_gone"].type == Json::Type::kObject)) << survivor << " never noticed";
+  const double exit_to_notice_ms =
+      (s["peer_gone"]["unix_ns"].num() - v["stopped"]["unix_ns"].num()) * 1e-6;
+  const double notice_to_hold_ms = s["peer_gone"]["hold_after_notice_ms"].num();
+  std::printf("%s %s at t = %.3f s: the %s learnt it after %.1f ms (%s), held %.2f ms later "
+              "(age watchdog: %.0f ms)\n",
+              signal, victim, s["peer_gone"]["t_s"].num() - exit_to_notice_ms * 1e-3, survivor,
+              exit_to_notice_ms, s["peer_gone"]["reason"].str.c_str(), notice_to_hold_ms,
+              s["safety"]["watchdog_age_s"].num() * 1e3);
+  EXPECT_GE(s["safety"]["hold_entries"].num(), 1);
+  EXPECT_GE(notice_to_hold_ms, 0.0);
+  EXPECT_LE(notice_to_hold_ms, 50.0);
+  // Long before the age watchdog (2.5 s) would have fired.
+  EXPECT_GE(exit_to_notice_ms, 0.0);
+  EXPECT_LE(exit_to_notice_ms + notice_to_hold_ms, 1000.0);
+}
+
+TEST(PeerExit, SigintMaster) { peer_exit("master", "INT", domain(2)); }
+TEST(PeerExit, SigtermMaster) { peer_exit("master", "TERM", domain(2)); }
+TEST(PeerExit, SigintSlave) { peer_exit("slave", "INT", domain(2)); }
+TEST(PeerExit, SigtermSlave) { peer_exit("slave", "TERM", domain(2)); }
+
+}  // namespace
