@@ -39,6 +39,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -331,8 +332,14 @@ class SecuredPair : public ::testing::Test {
     const auto t0 = std::chrono::steady_clock::now();
     ASSERT_TRUE(master_->wait_matched(20s, stop)) << "the authenticated master never matched";
     ASSERT_TRUE(slave_->wait_matched(20s, stop)) << "the authenticated slave never matched";
-    ASSERT_TRUE(master_->wait_for_peer(10s, stop).has_value()) << "master: no session digest";
-    ASSERT_TRUE(slave_->wait_for_peer(10s, stop).has_value()) << "slave: no session digest";
+    const std::optional<SessionDigest> to_master = master_->wait_for_peer(10s, stop);
+    const std::optional<SessionDigest> to_slave = slave_->wait_for_peer(10s, stop);
+    ASSERT_TRUE(to_master.has_value()) << "master: no session digest";
+    ASSERT_TRUE(to_slave.has_value()) << "slave: no session digest";
+    // The handshake's pin, as the sides do: permissions come first, the pin stays as a second
+    // line.
+    master_->pin_peer(*to_master);
+    slave_->pin_peer(*to_slave);
     match_ms_ =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }

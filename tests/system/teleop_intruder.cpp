@@ -189,6 +189,7 @@ int main(int argc, char** argv) {
     fdds::DataWriterQos sw = fdds::DATAWRITER_QOS_DEFAULT;
     sw.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     sw.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+    sw.history().kind = fdds::KEEP_ALL_HISTORY_QOS;  // each digest delivered, none replaced
     sw.data_sharing().off();
     MatchCounter matches;
     matches.self = p->guid().guidPrefix;

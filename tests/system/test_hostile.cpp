@@ -102,9 +102,10 @@ const PairRun& baseline() {
 
 // "As without the attack": the late RMS error of a networked Case 1 run varies from run to run
 // with the scheduling of the two processes (the delays themselves are seeded). Over the runs of
-// this file and test_networked it stayed within 0.0045-0.0075 rad; the slave that lost its
-// master to a forged seq ended at 0.70 rad. A margin of 40 % of the baseline plus 1 mrad covers
-// the spread and is 60 times smaller than the failure.
+// this file it stayed within 0.0113-0.0116 rad for the slave and 0.0074-0.0075 rad for the
+// master (15 s runs, late window 10-15 s); the slave that lost its master to a forged seq ended
+// at 0.70 rad. A margin of 40 % of the baseline plus 1 mrad (5.6 mrad for the slave) covers
+// ten times the spread seen and is still 120 times smaller than the failure.
 void expect_as_baseline(const PairRun& r, const char* what) {
   const PairRun& b = baseline();
   ASSERT_NE(b.result.output.find("codes 0 0"), std::string::npos) << b.result.output;
@@ -148,16 +149,26 @@ TEST(Hostile, APlausibleStreamAheadOfTheMasterAt1kHzFor5s) {
   ASSERT_NE(at, std::string::npos) << r.result.output;
   const double written = std::stod(r.result.output.substr(at + 14));
   EXPECT_GT(written, 4000);
-  // 0 accepted: every sample the slave took beyond the master's own is one of the intruder's,
-  // refused; the master's own samples were all that was accepted.
+  // The slave's shim delays and reorders the intruder's datagrams like the master's (the reader
+  // then drops those older than one it delivered), so a part of them reaches the endpoint; every
+  // one that did was refused as foreign.
+  EXPECT_GT(r.slave["rejected"]["foreign_writer"].num(), 1000);
+  EXPECT_EQ(r.slave["rejected"]["old_seq"].num(), 0);
+  // 0 accepted: the sample in use at each step of the slave's recording is never ahead of the
+  // step (the intruder's seq was 1000 ahead of the master's) nor at its position + 0.3 rad.
   const double accepted = r.slave["samples_received"].num() - r.slave["samples_rejected"].num();
   const double master_sent = r.master["steps"].num();
-  EXPECT_LE(accepted, master_sent) << "more samples accepted than the master sent";
-  EXPECT_GE(r.slave["rejected"]["foreign_writer"].num(), 0.9 * written);
-  EXPECT_EQ(r.slave["rejected"]["old_seq"].num(), 0);
-  std::printf("stream: intruder wrote %.0f, slave rejected%s; accepted %.0f of the master's %.0f "
-              "steps\n",
-              written, reasons(r.slave).c_str(), accepted, master_sent);
+  const teleop::recording::Contents c =
+      teleop::recording::read((kOut / "stream" / "slave" / "recording.pb").string());
+  std::int64_t ahead_steps = 0;
+  for (std::size_t k = 0; k < c.steps.size(); ++k)
+    ahead_steps += c.steps[k].remote_seq > static_cast<std::int64_t>(k);
+  EXPECT_EQ(ahead_steps, 0) << "steps that used a forged sample";
+  EXPECT_LE(accepted, master_sent);
+  std::printf("stream: intruder wrote %.0f, slave rejected%s; accepted %.0f (the master sent "
+              "%.0f); steps that used a forged sample: %lld\n",
+              written, reasons(r.slave).c_str(), accepted, master_sent,
+              static_cast<long long>(ahead_steps));
   expect_as_baseline(r, "plausible stream");
 }
 
@@ -194,10 +205,16 @@ TEST(Hostile, FuzzCampaignOf10000MutatedSamples) {
       run_pair("fuzz", dom, intruder(dom, "--mode fuzz --count 10000 --rate 2000 --seed 7"));
   ASSERT_NE(r.result.output.find("codes 0 0"), std::string::npos) << r.result.output;
   ASSERT_NE(r.result.output.find("fuzz: wrote 10000"), std::string::npos) << r.result.output;
-  EXPECT_GE(r.slave["rejected"]["foreign_writer"].num(), 9000);
-  EXPECT_EQ(r.slave["rejected"]["old_seq"].num(), 0);
+  // As for the stream, the shim's reordering loses a part before the endpoint; every one that
+  // reached it was refused for its writer, before any value check (the value checks' counts are
+  // test_endpoint's campaign through the pinned writer).
+  EXPECT_GT(r.slave["rejected"]["foreign_writer"].num(), 2000);
+  EXPECT_EQ(r.slave["samples_rejected"].num(), r.slave["rejected"]["foreign_writer"].num());
   EXPECT_EQ(r.slave["controller_seq_violations"].num(), 0);
-  std::printf("fuzz 10000: slave rejected%s\n", reasons(r.slave).c_str());
+  const double accepted = r.slave["samples_received"].num() - r.slave["samples_rejected"].num();
+  std::printf("fuzz 10000: slave received %.0f, rejected%s, accepted %.0f (the master sent %.0f)\n",
+              r.slave["samples_received"].num(), reasons(r.slave).c_str(), accepted,
+              r.master["steps"].num());
   expect_as_baseline(r, "fuzz campaign");
 }
 

@@ -44,5 +44,5 @@ teleop_add_gtest(test_rtps_inspect LABEL unit
   SOURCES netem/test_rtps_inspect.cpp
   LIBS teleop::netem)
 teleop_add_gtest(test_clock_sync LABEL unit
-  SOURCES transport/test_clock_sync.cpp
+  SOURCES transport/test_clock_sync.cpp transport/test_sample.cpp
   LIBS teleop::transport teleop::alloc_counter)
