@@ -29,11 +29,13 @@ namespace {
 
 namespace dds = eprosima::fastdds::dds;
 
-std::int64_t now_ns() {
+std::int64_t clock_ns(clockid_t id) {
   timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
+  clock_gettime(id, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
 }
+std::int64_t now_ns() { return clock_ns(CLOCK_REALTIME); }
+std::int64_t mono_ns() { return clock_ns(CLOCK_MONOTONIC); }
 
 // A plain participant on the pair's domain: the "master" as the endpoint under test sees it
 // (session digest and state writer), or an intruder that never completed a handshake.
@@ -270,9 +272,7 @@ TEST(Endpoint, SeqBeyondTheSessionClockIsRejectedAndDoesNotMoveLastSeq) {
   master.announce(kHash, 0);
   ASSERT_NO_FATAL_FAILURE(handshake(ep));
   ASSERT_TRUE(master.matched());
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  const std::int64_t mono = static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+  const std::int64_t mono = mono_ns();
   ep.set_session_clock(mono - 5'000'000'000LL, 1'000'000);  // step 5000 now
   EXPECT_TRUE(send(ep, master, plausible(5000)));
   EXPECT_FALSE(send(ep, master, plausible(1'000'000'000'000ull)));
@@ -392,9 +392,7 @@ TEST(Endpoint, FuzzedSamplesFromThePinnedWriterNeverReachTheControllerInvalid) {
   master.announce(kHash, 0);
   ASSERT_NO_FATAL_FAILURE(handshake(ep));
   ASSERT_TRUE(master.matched());
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  const std::int64_t mono = static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+  const std::int64_t mono = mono_ns();
   ep.set_session_clock(mono - 100'000'000'000LL, 1'000'000);  // step 100 000 now
   std::mt19937_64 rng(11);
   std::uint64_t seq = 100'000, delivered = 0, bad = 0, last = 0;
