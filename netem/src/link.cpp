@@ -230,7 +230,7 @@ std::vector<TraceRow> load_trace(const std::string& path) {
     if (!t || (second != "drop" && !d)) {
       throw ConfigError(where + kExpected + ", got '" + std::string(text) + "'");
     }
-    const TraceRow row{*t, d ? *d : 0.0, !d};
+    const TraceRow row{*t, d ? *d : 0.0, !d, line_number};
     const std::string problem = row_problem(row, previous_t_s);
     if (!problem.empty()) throw ConfigError(where + problem);
     previous_t_s = row.t_send_s;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -293,6 +294,45 @@ TEST(BadInput, NetworkModelsAreRejectedWithExitTwo) {
   r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + scenario.string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("/nonexistent/trace.csv: cannot open"), std::string::npos) << r.output;
+}
+
+TEST(BadInput, TraceWithDropRowsUnderThePaperChannelExitsTwo) {
+  // The paper's channel reads a delay at the receiver's time: a drop row has none (it ran with
+  // dTm = nan in trajectory.csv and exit 0 before). One line names the file and the first drop.
+  fs::create_directories(kOut);
+  const fs::path trace = kOut / "drops.csv";
+  std::ofstream(trace) << "t_send_s,delay_s\n0.0,0.3\n0.5,0.3\n# a burst\n0.6,drop\n0.7,0.3\n";
+  std::string text = slurp(kScenarios + "case1_free_motion.pbtxt");
+  text.replace(text.find("duration_s: 30"), 14, "duration_s: 3");
+  text.replace(
+      text.find(
+          "forward  { paper_jitter { base_s: 0.4 amplitude_s: 0.3 omega_rad_s: 2 } seed: 1 }"),
+      83, "forward { trace_file: \"" + trace.string() + "\" }");
+  const fs::path scenario = kOut / "drops_paper.pbtxt";
+  std::ofstream(scenario) << text;
+  const fs::path dir = kOut / "drops-paper";
+  fs::remove_all(dir);
+  CommandResult r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + scenario.string() +
+                        " --out " + dir.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_NE(r.output.find(scenario.string() + ": network.forward.trace_file = " + trace.string() +
+                          ": line 5 is a drop row"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("the paper's channel has no per-packet fate"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("use network.channel: PACKET"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "trajectory.csv"));
+  // The same trace over the packet channel runs, with finite delays throughout.
+  text.replace(text.find("channel: PAPER"), 14, "channel: PACKET");
+  std::ofstream(scenario) << text;
+  r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + scenario.string() + " --out " +
+          dir.string() + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string csv = slurp(dir / "trajectory.csv");
+  EXPECT_EQ(csv.find("nan"), std::string::npos);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 301);
 }
 
 TEST(PacketChannel, Case1OverThePacketChannelWithLoss) {

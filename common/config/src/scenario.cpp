@@ -4,6 +4,7 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -378,15 +379,8 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     Problems lp;
     dir->link.validate(lp);
     pr.merge(lp, name);
-    const netem::LinkConfig& l = dir->link;
-    if (out.network.channel == ChannelSemantics::kPaper &&
-        (l.loss.kind != netem::LossKind::kNone || l.duplicate_probability > 0 ||
-         l.outage.duration_s > 0)) {
-      pr.add(std::string(name), "",
-             "loss, duplication and outages need network.channel: PACKET "
-             "(the paper's channel has no packets to lose)");
-    }
   }
+  check_channel(out.network, pr);
 
   const pb::Metrics& m = s.metrics();
   out.metrics = {m.late_from_s(), m.settle_tol_rad(), m.bound_limit()};
@@ -421,6 +415,32 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
 
   pr.throw_if_any(source);
   return out;
+}
+
+void check_channel(const NetworkConfig& network, Problems& problems) {
+  if (network.channel != ChannelSemantics::kPaper) return;
+  for (const auto& [dir, name] : {std::pair{&network.forward, "network.forward"},
+                                  std::pair{&network.backward, "network.backward"}}) {
+    const netem::LinkConfig& l = dir->link;
+    if (l.loss.kind != netem::LossKind::kNone || l.duplicate_probability > 0 ||
+        l.outage.duration_s > 0) {
+      problems.add(std::string(name), "",
+                   "loss, duplication and outages need network.channel: PACKET "
+                   "(the paper's channel has no packets to lose)");
+    }
+    // The paper's channel reads a delay at the receiver's time; a drop row has no delay there
+    // (Link::delay_s() gives NaN), so it would poison dT and the interpolation.
+    const auto drop = std::find_if(l.trace.begin(), l.trace.end(),
+                                   [](const netem::TraceRow& r) { return r.drop; });
+    if (drop == l.trace.end()) continue;
+    const std::string where = drop->line > 0
+                                  ? "line " + std::to_string(drop->line)
+                                  : "trace[" + std::to_string(drop - l.trace.begin()) + "]";
+    problems.add(std::string(name) + ".trace_file", l.trace_source,
+                 where + " is a drop row (t_send_s " + format_double(drop->t_send_s) +
+                     "): the paper's channel has no per-packet fate (the receiver reads the "
+                     "sender's history at t - dT(t)); use network.channel: PACKET");
+  }
 }
 
 control::SafetyParams safety_for(const Scenario& sc, bool master) {

@@ -235,6 +235,11 @@ void apply_seed(config::Scenario& sc, std::uint64_t seed) {
 SimResult run(const config::Scenario& scenario, const SimOptions& options) {
   config::Scenario sc = scenario;
   if (options.seed) apply_seed(sc, *options.seed);
+  {  // the loader checks this too; a scenario built in code must not get past it either
+    Problems problems;
+    config::check_channel(sc.network, problems);
+    problems.throw_if_any(sc.source_path);
+  }
   if (sc.dof == 2) return run_dof<2>(sc, options);
   if (sc.dof == 3) return run_dof<3>(sc, options);
   throw ConfigError(sc.source_path + ": dof = " + std::to_string(sc.dof) + ": must be 2 or 3");

@@ -1,7 +1,11 @@
 // Scenario loading: the shipped files load with the spec's values; every kind of bad input is
 // reported with its field path, value and range, all at once.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include "teleop/config/scenario.hpp"
@@ -188,6 +192,41 @@ TEST(ScenarioErrors, AllProblemsAreReportedAtOnce) {
         "slave.q0_rad: has 1 values", "slave.ftc.K = -1"}) {
     EXPECT_NE(w.find(part), std::string::npos) << part << "\n" << w;
   }
+}
+
+TEST(ScenarioErrors, TraceWithDropRowsNeedsThePacketChannel) {
+  // The paper's channel reads a delay at the receiver's time; a drop row has none (the link gives
+  // NaN there), so such a trace is refused at load time, naming the file and the first drop line.
+  const std::string trace =
+      (std::filesystem::temp_directory_path() / ("drops_" + std::to_string(getpid()) + ".csv"))
+          .string();
+  std::ofstream(trace) << "t_send_s,delay_s\n0.0,0.3\n# a comment\n0.5,0.3\n0.6,drop\n"
+                          "0.7,0.3\n0.8,drop\n";
+  const std::string net = "network { forward { trace_file: \"" + trace + "\" } @C@ }";
+  auto with_channel = [&](const std::string& channel) {
+    std::string t = compose("", "", net);
+    t.replace(t.find("@C@"), 3, channel);
+    return t;
+  };
+  for (const std::string channel : {"", "channel: PAPER"}) {
+    const std::string w = error_text(with_channel(channel));
+    EXPECT_EQ(std::count(w.begin(), w.end(), '\n'), 0) << "one line:\n" << w;
+    for (const std::string& part :
+         {"test.pbtxt: network.forward.trace_file = " + trace + ": line 5 is a drop row",
+          std::string("the paper's channel has no per-packet fate"),
+          std::string("use network.channel: PACKET")}) {
+      EXPECT_NE(w.find(part), std::string::npos) << part << "\n" << w;
+    }
+  }
+  const Scenario ok = parse_scenario(with_channel("channel: PACKET"), "test.pbtxt");
+  ASSERT_EQ(ok.network.forward.link.trace.size(), 5u);
+  EXPECT_TRUE(ok.network.forward.link.trace[2].drop);
+  EXPECT_EQ(ok.network.forward.link.trace[2].line, 5u);
+  EXPECT_EQ(ok.network.forward.link.trace[4].line, 7u);
+  // A trace without drop rows is fine under the paper's channel.
+  std::ofstream(trace) << "t_send_s,delay_s\n0.0,0.3\n0.5,0.2\n";
+  EXPECT_EQ(error_text(with_channel("channel: PAPER")), "");
+  std::filesystem::remove(trace);
 }
 
 TEST(Controller, ParseNames) {

@@ -1,6 +1,8 @@
 // The paper channel: reads the sender's history at t - dT with linear interpolation.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "teleop/sim/paper_channel.hpp"
 
 namespace teleop::sim {
@@ -46,6 +48,30 @@ TEST(PaperChannel, KeepsEnoughHistoryForTheLargestDelay) {
     ch.push(s);
   }
   EXPECT_NEAR(ch.read(10000, 2.0).q(0), 8000.0, 1e-9);
+}
+
+TEST(PaperChannel, NothingPushedOrANanDelayGivesTheInitialSample) {
+  // At step 0 nothing has been pushed: whatever the delay (NaN, negative), the initial sample,
+  // never a slot of the empty ring (it read ring_[-1 % capacity] before).
+  Sample<2> init;
+  init.q << -7.0, 3.0;
+  init.dq << 0.25, -0.5;
+  const PaperChannel<2> empty(0.001, 2.0, init);
+  for (double d : {std::nan(""), -0.5, 0.0, 0.3}) {
+    const Sample<2> s = empty.read(0, d);
+    EXPECT_EQ(s.q, init.q) << d;
+    EXPECT_EQ(s.dq, init.dq) << d;
+    EXPECT_EQ(s.ddq, init.ddq) << d;
+  }
+  PaperChannel<2> ch(0.001, 2.0, init);
+  for (long k = 0; k < 100; ++k) {
+    Sample<2> s;
+    s.q.setConstant(static_cast<double>(k));
+    ch.push(s);
+  }
+  EXPECT_EQ(ch.read(100, std::nan("")).q, init.q);
+  // A negative delay (the future) is still the newest sample, as a delay below one step.
+  EXPECT_EQ(ch.read(100, -1.0).q(0), 99.0);
 }
 
 }  // namespace

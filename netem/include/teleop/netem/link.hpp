@@ -74,6 +74,7 @@ struct TraceRow {
   double t_send_s = 0.0;  ///< [s] since the link's epoch
   double delay_s = 0.0;   ///< [s], >= 0 and finite unless drop
   bool drop = false;
+  std::size_t line = 0;  ///< the row's line in its file (load_trace()), for messages; 0: none
 };
 
 /// Everything about one direction of a link.
@@ -137,9 +138,9 @@ std::optional<LossKind> loss_kind_from_string(std::string_view name) noexcept;
 /// fields and a trailing '\r' are ignored); the first non-comment line may be the header
 /// `t_send_s,delay_s`; lines starting with '#' and blank lines are skipped. t_send_s must be
 /// finite and non-decreasing, delay_s >= 0 and finite, and there must be at least one row.
-/// Throws teleop::ConfigError naming the file and the line number of the first bad line, e.g.
-/// "trace.csv:7: expected t_send_s,delay_s or t_send_s,drop, got 'x,y'", or
-/// "trace.csv: cannot open" for a missing file. Not real-time safe.
+/// Each row keeps its line number (TraceRow::line). Throws teleop::ConfigError naming the file and
+/// the line number of the first bad line, e.g. "trace.csv:7: expected t_send_s,delay_s or
+/// t_send_s,drop, got 'x,y'", or "trace.csv: cannot open" for a missing file. Not real-time safe.
 std::vector<TraceRow> load_trace(const std::string& path);
 
 /// Writes rows in the format load_trace() reads (a header line, then one row per line with the

@@ -132,6 +132,12 @@ const char* to_string(ControllerKind kind) noexcept;
 /// One side's safety settings, the automatic watchdog age resolved: the incoming link's largest
 /// delay plus 0.5 s (the master receives the backward link, the slave the forward one).
 control::SafetyParams safety_for(const Scenario& sc, bool master);
+/// Records what a network's links cannot do under its channel semantics. Under the paper
+/// channel (the receiver reads the sender's history at t - dT(t), with no per-packet fate): loss,
+/// duplication and outages (path "network.forward", ...) and a trace with a drop row (path
+/// "network.forward.trace_file", naming the file and the first drop row's line). Nothing under
+/// the packet channel.
+void check_channel(const NetworkConfig& network, Problems& problems);
 /// "aftc" or "ftc" -> kind; false on anything else.
 bool parse_controller(const std::string& text, ControllerKind& kind) noexcept;
 

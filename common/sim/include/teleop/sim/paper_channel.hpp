@@ -31,15 +31,17 @@ class PaperChannel {
   /// Stores the sample of step k (k = 0, 1, 2, ... in order).
   void push(const Sample<N>& s) noexcept { ring_[static_cast<size_t>(pushed_++ % capacity_)] = s; }
 
-  /// The sample at time t - delay, read at step `now_k` (only steps < now_k are used).
+  /// The sample at time t - delay, read at step `now_k` (only steps < now_k are used). Before
+  /// anything was pushed, and for a NaN delay (which validation keeps out), `initial`.
   Sample<N> read(long now_k, double delay_s) const noexcept {
     const double tau = (static_cast<double>(now_k) * h_ - delay_s) / h_;  // in steps
-    if (tau <= 0.0 || pushed_ == 0) return tau <= 0.0 ? initial_ : newest();
+    if (!(tau > 0.0) || pushed_ == 0) return initial_;
+    const long newest_k = pushed_ - 1;
+    // Compared as doubles before the conversion, which is only defined for tau in range.
+    if (tau >= static_cast<double>(newest_k)) return newest();  // never read the future
     long k0 = static_cast<long>(std::floor(tau));
     double frac = tau - static_cast<double>(k0);
-    const long newest_k = pushed_ - 1;
     const long oldest_k = pushed_ > capacity_ ? pushed_ - capacity_ : 0;
-    if (k0 >= newest_k) return newest();  // rounding at dT = h: never read the future
     if (k0 < oldest_k) {
       k0 = oldest_k;
       frac = 0.0;
