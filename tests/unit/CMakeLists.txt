@@ -32,7 +32,7 @@ teleop_add_gtest(test_config LABEL unit
   SOURCES config/test_scenario.cpp config/test_fuzz_loaders.cpp
   LIBS teleop::config)
 teleop_add_gtest(test_sim LABEL unit
-  SOURCES sim/test_metrics.cpp sim/test_recording.cpp sim/test_channel.cpp
+  SOURCES sim/test_metrics.cpp sim/test_recording.cpp sim/test_channel.cpp sim/test_wiring.cpp
   LIBS teleop::sim teleop::recording)
 teleop_add_gtest(test_report LABEL unit
   SOURCES report/test_report.cpp
