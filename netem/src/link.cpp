@@ -24,6 +24,7 @@ constexpr std::uint64_t kTransitionStream = 0x67655F7472ULL;  // "ge_tr"
 constexpr std::uint64_t kDuplicateStream = 0x64757065ULL;     // "dupe"
 constexpr std::uint64_t kDwellStream = 0x6477656C6CULL;       // "dwell"
 constexpr std::uint64_t kChoiceStream = 0x63686F6963ULL;      // "choic"
+constexpr std::uint64_t kRegimeStream = 0x7265670000ULL;      // "reg" + 16 bits of the regime
 
 void require_probability(Problems& problems, const std::string& path, double p) {
   if (!(p >= 0.0 && p <= 1.0)) problems.add(path, p, "must be a probability in [0, 1]");
@@ -195,6 +196,18 @@ void LinkConfig::validate(Problems& problems) const {
   if (!reorder_mode_from_string(to_string(reorder))) {
     problems.add("reorder", std::to_string(static_cast<int>(reorder)),
                  "must be one of fifo, independent");
+  }
+}
+
+std::uint64_t regime_seed(std::uint64_t link_seed, std::size_t k) noexcept {
+  return counter_bits(link_seed, kRegimeStream + static_cast<std::uint64_t>(k));
+}
+
+void reseed(LinkConfig& link, std::uint64_t seed, std::uint64_t delay_seed) {
+  link.seed = seed;
+  link.delay.seed = delay_seed;
+  for (std::size_t k = 0; k < link.regimes.size(); ++k) {
+    link.regimes[k].delay.seed = regime_seed(seed, k);
   }
 }
 

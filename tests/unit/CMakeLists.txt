@@ -40,6 +40,10 @@ teleop_add_gtest(test_report LABEL unit
 teleop_add_gtest(test_link LABEL unit
   SOURCES netem/test_link.cpp
   LIBS teleop::netem_models teleop::alloc_counter)
+# --seed at the level it acts: the loaded scenario, sim::apply_seed, the links the simulator builds.
+teleop_add_gtest(test_link_seed LABEL unit
+  SOURCES netem/test_seed.cpp
+  LIBS teleop::sim teleop::config teleop::netem_models)
 teleop_add_gtest(test_rtps_inspect LABEL unit
   SOURCES netem/test_rtps_inspect.cpp
   LIBS teleop::netem)

@@ -233,7 +233,8 @@ DirectionConfig to_direction(const pb::Link& l, bool present, const netem::Delay
   for (int k = 0; k < l.regimes_size(); ++k) {
     const pb::Regime& r = l.regimes(k);
     netem::RegimeConfig rc;
-    rc.delay = to_delay(r.delay(), paper, step_s, c.seed + 1000 + static_cast<std::uint64_t>(k));
+    rc.delay =
+        to_delay(r.delay(), paper, step_s, netem::regime_seed(c.seed, static_cast<std::size_t>(k)));
     rc.mean_dwell_s = r.mean_dwell_s();
     c.regimes.push_back(rc);
   }

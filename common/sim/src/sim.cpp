@@ -224,12 +224,10 @@ SimResult run_dof(const config::Scenario& sc, const SimOptions& opt) {
 }  // namespace
 
 void apply_seed(config::Scenario& sc, std::uint64_t seed) {
-  // The delay models and the links (loss, duplication, regimes) take the same seeds.
-  config::DirectionConfig& f = sc.network.forward;
-  config::DirectionConfig& b = sc.network.backward;
-  f.link.seed = f.link.delay.seed = seed;
-  b.link.seed = seed + 1;
-  b.link.delay.seed = sc.network.shared_noise ? seed : seed + 1;
+  // Every stream of each link: loss, duplication, regime switching, the delay model's noise and
+  // each regime's (netem::reseed). Shared noise: the backward delay model takes the forward seed.
+  netem::reseed(sc.network.forward.link, seed, seed);
+  netem::reseed(sc.network.backward.link, seed + 1, sc.network.shared_noise ? seed : seed + 1);
 }
 
 SimResult run(const config::Scenario& scenario, const SimOptions& options) {

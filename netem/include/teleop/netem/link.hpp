@@ -101,7 +101,8 @@ struct LinkConfig {
   OutageConfig outage;
   ReorderMode reorder = ReorderMode::kIndependent;
   /// Seed of the loss, Gilbert-Elliott transition, duplication and regime-switching streams
-  /// (each its own stream derived from this seed). The delay models keep their own seeds.
+  /// (each its own stream derived from this seed). The delay models keep their own seeds
+  /// (delay.seed, regimes[k].delay.seed); reseed() sets them all from one seed.
   std::uint64_t seed = 1;
 
   /// Records every problem at once, with paths like "delay.max_s", "regimes[1].mean_dwell_s",
@@ -109,6 +110,17 @@ struct LinkConfig {
   /// "outage.duration_s", "reorder". Not real-time safe (allocates).
   void validate(Problems& problems) const;
 };
+
+/// The noise seed of regime `k` derived from a link's seed: distinct per regime and unrelated to
+/// the link's other streams and to another link seed's regimes (a splitmix64 counter of the link
+/// seed). The scenario loader's default for a regime without a seed.
+std::uint64_t regime_seed(std::uint64_t link_seed, std::size_t k) noexcept;
+
+/// Makes every random stream of `link` follow `seed`: the link's own (loss, Gilbert-Elliott,
+/// duplication, regime switching), each regime's delay noise (regime_seed(seed, k)) and the delay
+/// model's noise, which takes `delay_seed` (normally `seed`; another link's seed shares that
+/// link's noise). Seeds given in the configuration are replaced. Not real-time safe.
+void reseed(LinkConfig& link, std::uint64_t seed, std::uint64_t delay_seed);
 
 /// The largest delay a link can produce [s] (for sizing buffers).
 inline double max_delay_s(const LinkConfig& l) {

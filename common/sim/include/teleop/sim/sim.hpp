@@ -35,8 +35,10 @@ struct SimResult {
 /// controllers reject, std::runtime_error when an output cannot be written.
 SimResult run(const config::Scenario& scenario, const SimOptions& options);
 
-/// Network seeds after applying an override: forward = seed, backward = seed + 1 (or the same
-/// seed with shared noise).
+/// Network seeds after applying an override: every random stream of the forward link follows
+/// `seed`, of the backward link seed + 1 (netem::reseed: loss, duplication, regime switching, the
+/// delay model's and each regime's noise); with shared noise the backward delay model takes
+/// `seed`.
 void apply_seed(config::Scenario& scenario, std::uint64_t seed);
 
 }  // namespace teleop::sim
