@@ -99,13 +99,27 @@ TEST(Case1, AftcConvergesAndFtcChattersMore) {
   EXPECT_NEAR(a["delay_bwd_ms"]["p50"].num(), 600, 60);
 }
 
+// The bounds on the cases' errors below come from what the controller achieves, not from
+// divergence. teleop-sim is deterministic, so with the scenario's own seeds (1 and 2) each figure
+// is fixed; the margin is what a different noise realization moves it by: measured with
+// `teleop-sim --scenario deploy/scenarios/<file> --controller <c> [--seed N]`, the default seeds
+// and --seed 1 .. 10, max |e| over both sides and joints in trajectory.csv. Each bound is 1.5x to
+// 2x the default seeds' figure and above the worst of the ten other seeds, so a change that only
+// redraws the noise passes, one that makes the controller markedly worse does not.
+
 TEST(Case2, BoundedWhileTheOperatorPushesAndReconvergesAfter) {
+  // max |e| for 15 s <= t <= 25 s (the push): AFTC 0.0723 rad (seeds 1..10: 0.021 .. 0.1195),
+  // FTC 0.1858 (0.014 .. 0.1858, the default seeds are the worst). Bounds 0.15 (2.1x) and 0.30
+  // (1.6x); the bound was 1 rad.
   for (const char* c : {"aftc", "ftc"}) {
     const std::string name = std::string("case2-") + c;
     const Json m = simulate("case2_human_operator.pbtxt", c, name);
     EXPECT_TRUE(m["bounded"].b) << c;
     const double during = max_error_between(name, 15.0, 25.0);
-    EXPECT_LT(during, 1.0) << c << ": error while the operator pushes";
+    const double bound = std::string(c) == "aftc" ? 0.15 : 0.30;
+    std::printf("case 2 %s: max |e| while the operator pushes %.4f rad (bound %.2f)\n", c, during,
+                bound);
+    EXPECT_LT(during, bound) << c << ": error while the operator pushes";
     if (std::string(c) == "aftc") {
       EXPECT_DOUBLE_EQ(m["late_from_s"].num(), 30.0);  // 5 s after the release at 25 s
       EXPECT_LE(m["rms_error_late_rad"].num(), 0.03);
@@ -118,15 +132,29 @@ TEST(Case3, BoundedThroughBothContactsAndAftcBeatsFtc) {
   const Json f = simulate("case3_environment_contact.pbtxt", "ftc", "case3-ftc");
   EXPECT_TRUE(a["bounded"].b);
   EXPECT_TRUE(f["bounded"].b);
-  EXPECT_LT(max_error_between("case3-aftc", 2.0, 8.0), 1.0);    // passive contact
-  EXPECT_LT(max_error_between("case3-aftc", 40.0, 48.0), 0.2);  // non-passive contact
+  // Passive contact, 2 s to 8 s: 0.4107 rad, at t = 2 s (the tail of the start from
+  // q_m - q_s = pi/6; seeds 1..10: 0.41 .. 0.7548); bound 0.8 (1.9x; was 1). Its last 4 s, the
+  // contact held: 0.2354 (0.199 .. 0.2793); bound 0.4 (1.7x). Non-passive contact, 40 s to 48 s:
+  // 0.0030 (0.0026 .. 0.0034); bound 0.006 (2x; was 0.2).
+  const double passive = max_error_between("case3-aftc", 2.0, 8.0);
+  const double held = max_error_between("case3-aftc", 4.0, 8.0);
+  const double non_passive = max_error_between("case3-aftc", 40.0, 48.0);
+  std::printf("case 3 aftc: max |e| in the passive contact %.4f rad (bound 0.8), its last 4 s "
+              "%.4f (0.4), in the non-passive contact %.4f (0.006)\n",
+              passive, held, non_passive);
+  EXPECT_LT(passive, 0.8);
+  EXPECT_LT(held, 0.4);
+  EXPECT_LT(non_passive, 0.006);
   EXPECT_LT(a["rms_error_late_rad"].num(), f["rms_error_late_rad"].num());
 }
 
 TEST(Experiment3Dof, SlaveFollowsTheOperatedMaster) {
   const Json a = simulate("experiment_3dof.pbtxt", "aftc", "exp3-aftc");
   EXPECT_TRUE(a["bounded"].b);
-  EXPECT_LT(a["max_error_late_rad"].num(), 0.3);
+  // max_error_late_rad (t >= 10 s): 0.1172 rad (seeds 1..10: 0.1097 .. 0.1362); bound 0.2 (1.7x,
+  // 1.5x the worst seed; was 0.3).
+  std::printf("3-DOF aftc: max_error_late %.4f rad (bound 0.2)\n", a["max_error_late_rad"].num());
+  EXPECT_LT(a["max_error_late_rad"].num(), 0.2);
 }
 
 TEST(Determinism, SameScenarioAndSeedGiveIdenticalBytes) {
