@@ -14,7 +14,8 @@ target_link_libraries(test_endpoint PRIVATE teleop::transport teleop::idl fastrt
 gtest_discover_tests(test_endpoint DISCOVERY_MODE PRE_TEST PROPERTIES LABELS integration TIMEOUT 60)
 
 # DDS-Security: generates credentials with deploy/security/make-pki.sh into the build tree; as
-# root it also captures loopback datagrams (AF_PACKET). Fixed UDP domains per process.
+# root / CAP_NET_RAW it also captures loopback datagrams (AF_PACKET; skipped without). Fixed UDP
+# domains per process.
 add_executable(test_security test_security.cpp)
 target_link_libraries(test_security PRIVATE teleop::transport teleop::idl teleop::test_support fastrtps
                                             GTest::gtest_main teleop::warnings)

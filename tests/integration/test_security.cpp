@@ -4,7 +4,7 @@
 // with permissions signed by another permissions CA) can neither read the state and session
 // topics nor change what the slave's controller gets; and the payload on the wire is not plain
 // text (every datagram the participants send and receive is inspected, through a tap transport
-// and, as root, a raw AF_PACKET capture on lo).
+// and, with root / CAP_NET_RAW, a raw AF_PACKET capture on lo; skipped, saying so, without).
 #include <arpa/inet.h>
 #include <fastdds/rtps/transport/ChainingTransport.h>
 #include <fastdds/rtps/transport/ChainingTransportDescriptor.h>
@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -572,7 +573,20 @@ TEST(Security, XmlProfileSetsTheSameProperties) {
 // ---------------------------------------------------------------------------------------------
 // The wire: a recognisable byte pattern in q and the topic name, looked for in every datagram.
 
-/// Raw AF_PACKET capture of UDP datagrams on lo to the ports of one domain (root only).
+/// Why a raw AF_PACKET capture on lo cannot run here; empty when it can. Opening the socket needs
+/// root or CAP_NET_RAW.
+std::string raw_capture_unavailable() {
+  const int fd = socket(AF_PACKET, SOCK_DGRAM, htons(ETH_P_IP));
+  if (fd < 0) {
+    return std::string("socket(AF_PACKET) failed: ") + std::strerror(errno) +
+           " (needs root / CAP_NET_RAW)";
+  }
+  close(fd);
+  if (if_nametoindex("lo") == 0) return "no loopback interface lo";
+  return "";
+}
+
+/// Raw AF_PACKET capture of UDP datagrams on lo to the ports of one domain (root / CAP_NET_RAW).
 class LoopbackCapture {
  public:
   explicit LoopbackCapture(int domain) : lo_(static_cast<int>(if_nametoindex("lo"))) {
@@ -686,14 +700,15 @@ struct WireResult {
 };
 
 /// A writer (master identity) and a reader (slave identity) on teleop_master_state, 100 samples
-/// whose q values are the pattern; every datagram through a tap, and on lo as root.
-WireResult run_wire(bool secure, const std::string& pki_dir = pki().good) {
+/// whose q values are the pattern; every datagram through a tap, and with `raw_capture` on lo.
+WireResult run_wire(bool secure, const std::string& pki_dir = pki().good,
+                    bool raw_capture = false) {
   disable_intraprocess();
   const int domain = wire_domain();
   const char* mode = !secure ? "OFF" : pki_dir == pki().good ? "ON " : "ON, payload only,";
   auto tap = std::make_shared<Capture>();
   std::unique_ptr<LoopbackCapture> raw;
-  if (geteuid() == 0) raw = std::make_unique<LoopbackCapture>(domain);
+  if (raw_capture) raw = std::make_unique<LoopbackCapture>(domain);
   WireResult res;
   {
     dds::DomainParticipantQos wq = raw_qos(2, tap), rq = raw_qos(3, tap);
@@ -744,8 +759,6 @@ WireResult run_wire(bool secure, const std::string& pki_dir = pki().good) {
     res.raw = tally(raw->take());
     res.have_raw = true;
     print_tally(mode, "AF_PACKET capture on lo", res.raw);
-  } else {
-    std::printf("[wire, security %s] AF_PACKET capture not run (needs root / CAP_NET_RAW)\n", mode);
   }
   return res;
 }
@@ -777,13 +790,22 @@ TEST(SecurityWire, PayloadIsNotPlainTextWhenSecured) {
   EXPECT_EQ(pay.tap.q, 0u);
   EXPECT_EQ(pay.tap.type, 0u);
   EXPECT_EQ(pay.tap.topic_outside, 0u);
-  if (off.have_raw && on.have_raw) {
-    EXPECT_GE(off.raw.q, 90u);
-    EXPECT_GT(on.raw.datagrams, 50u);
-    EXPECT_EQ(on.raw.q, 0u);
-    EXPECT_EQ(on.raw.topic_outside, 0u);
-    EXPECT_EQ(on.raw.type, 0u);
-  }
+}
+
+TEST(SecurityWire, LoopbackCaptureShowsNoPlainTextWhenSecured) {
+  // The same on lo as the kernel carries it, below every Fast DDS transport.
+  const std::string why = raw_capture_unavailable();
+  if (!why.empty()) GTEST_SKIP() << "AF_PACKET capture on lo not run: " << why;
+  const WireResult off = run_wire(false, pki().good, true);
+  const WireResult on = run_wire(true, pki().good, true);
+  ASSERT_TRUE(off.have_raw && on.have_raw) << "the AF_PACKET socket opened but did not bind to lo";
+  EXPECT_GE(off.received, 90u);
+  EXPECT_GE(on.received, 90u);
+  EXPECT_GE(off.raw.q, 90u);  // the method works
+  EXPECT_GT(on.raw.datagrams, 50u);
+  EXPECT_EQ(on.raw.q, 0u);
+  EXPECT_EQ(on.raw.topic_outside, 0u);
+  EXPECT_EQ(on.raw.type, 0u);
 }
 
 }  // namespace
