@@ -86,12 +86,60 @@ double max_step(std::vector<StepRecord>& steps, bool master, std::size_t from, s
   return m;
 }
 
-// kill -9 one side at t = 4 s, restart it once the survivor reports the safe hold; 20 s in all.
+constexpr double kKillRunS = 30.0;  // the kill-and-restart runs and their fault-free reference
+constexpr double kLateS = 3.0;      // "late": the last 3 s
+
+// Largest |e| of one side over the last kLateS of a recording.
+double late_error(const std::vector<StepRecord>& st, bool master) {
+  double m = 0.0;
+  const double from = st.back().t - kLateS;
+  for (const StepRecord& r : st)
+    if (r.t > from)
+      for (double e : master ? r.em : r.es) m = std::max(m, std::abs(e));
+  return m;
+}
+
+// The same Case 1 pair of kKillRunS without a fault: each side's late |e| (master, slave). Run
+// once and reused while its recordings are complete and newer than the binaries and the scenario
+// (both kill tests compare against it; each networked run is real time).
+std::pair<double, double> fault_free_late_error(int dom) {
+  const fs::path dir = kOut / "fault-free";
+  const auto fresh = [&](const char* side) {
+    const fs::path rec = dir / side / "recording.pb";
+    std::error_code ec;
+    const auto t = fs::last_write_time(rec, ec);
+    if (ec) return false;
+    for (const fs::path& dep :
+         {fs::path(TELEOP_MASTER_BIN), fs::path(TELEOP_SLAVE_BIN), fs::path(kCase1)})
+      if (fs::last_write_time(dep) > t) return false;
+    const teleop::recording::Contents c = teleop::recording::read(rec.string());
+    return c.complete && c.steps.size() == static_cast<std::size_t>(std::lround(kKillRunS * 1000));
+  };
+  if (!fresh("master") || !fresh("slave")) {
+    fresh_dir("fault-free");
+    const CommandResult r =
+        run(side_cmd("slave", kCase1, dom, dir / "slave", kKillRunS) + " --quiet & s=$!\n" +
+            side_cmd("master", kCase1, dom, dir / "master", kKillRunS) +
+            " --quiet; m=$?; wait $s; echo codes $m $?\n");
+    EXPECT_NE(r.output.find("codes 0 0"), std::string::npos) << r.output;
+    std::printf("fault-free reference pair run (%g s)\n", kKillRunS);
+  } else {
+    std::printf("fault-free reference pair reused from %s\n", dir.string().c_str());
+  }
+  const auto m = teleop::recording::read((dir / "master" / "recording.pb").string());
+  const auto s = teleop::recording::read((dir / "slave" / "recording.pb").string());
+  if (m.steps.empty() || s.steps.empty()) return {NAN, NAN};
+  return {late_error(m.steps, true), late_error(s.steps, false)};
+}
+
+// kill -9 one side at t = 4 s, restart it once the survivor reports the safe hold; kKillRunS in
+// all.
 void kill_and_restart(const char* victim, int dom) {
   const bool victim_master = std::string(victim) == "master";
   const char* survivor = victim_master ? "slave" : "master";
+  const auto [free_m, free_s] = fault_free_late_error(dom);
   const fs::path dir = fresh_dir(std::string("kill-") + victim);
-  const double T = 20.0;
+  const double T = kKillRunS;
   const std::string script =
       side_cmd(survivor, kCase1, dom, dir / survivor, T) + " 2> " + (dir / survivor).string() +
       ".log & s=$!\n" + side_cmd(victim, kCase1, dom, dir / victim, T) + " 2> " +
@@ -112,7 +160,7 @@ void kill_and_restart(const char* victim, int dom) {
 
   // The survivor stayed up the whole run, held once, and came back.
   const Json sj = read_json(dir / survivor / "side.json");
-  EXPECT_EQ(sj["steps"].num(), 20000);
+  EXPECT_EQ(sj["steps"].num(), std::lround(T * 1000));
   EXPECT_GE(sj["safety"]["hold_entries"].num(), 1);
   EXPECT_GE(sj["safety"]["resumes"].num(), 1);
   // DDS saw it too: the requested deadline was missed (the liveliness lease, as long, may or
@@ -144,9 +192,23 @@ void kill_and_restart(const char* victim, int dom) {
   const double leaving = max_step(st, sm, resume_begin, normal_again);
   const double before = max_step(st, sm, 2000, hold_begin);  // undisturbed control, 2 s on
   const double after = max_step(st, sm, normal_again, st.size());
-  double late_err = 0.0;
-  for (std::size_t k = st.size() - 3000; k < st.size(); ++k)
-    for (double e : sm ? st[k].em : st[k].es) late_err = std::max(late_err, std::abs(e));
+  // Resynchronized: over the last 3 s (about 20 s after the survivor resumed, long enough for a
+  // fresh pair to converge) |e| is what the pair achieves without the fault, up to kResyncMargin.
+  // The margin is how far another noise realization moves that figure: teleop-sim in packet mode
+  // (which reproduces the networked pair: master / slave 0.0039 / 0.0047 rad with the scenario's
+  // seeds, 0.0039 / 0.0046 on the wire), Case 1 for 30 s with --seed 1 .. 10, every step, gives
+  // a last-3-s max |e| of 0.0015 .. 0.0051 rad on the master and 0.0017 .. 0.0047 on the slave:
+  // worst over best 3.4 and 2.8. The restarted pair is such another realization (it restarts
+  // from another state), so 3.5x. (The bound was 0.5 rad, with Case 1 starting at |e| = 0.52: it
+  // could hardly fail.)
+  constexpr double kResyncMargin = 3.5;
+  const double late_err = late_error(st, sm);
+  const double free_err = sm ? free_m : free_s;
+  const double bound = kResyncMargin * free_err;
+  std::printf(
+      "%s over the last %g s: max |e| %.4f rad with the kill, %.4f without (ratio %.2f); "
+      "bound %.4f rad (%.1f x the fault-free figure; the old bound was 0.5)\n",
+      survivor, kLateS, late_err, free_err, late_err / free_err, bound, kResyncMargin);
   std::printf(
       "kill -9 %s at t=4 s: %s held from t=%.2f s for %.2f s, resumed at t=%.2f, normal at "
       "t=%.2f; max torque step: into the hold %.3f, leaving %.3f (limit %.1f), normal before "
@@ -156,7 +218,8 @@ void kill_and_restart(const char* victim, int dom) {
   EXPECT_LE(into_hold, limit + 1e-9);
   EXPECT_LE(leaving, limit + 1e-9);
   EXPECT_LE(after, std::max(2.0 * before, limit)) << "a torque spike after resynchronizing";
-  EXPECT_LT(late_err, 0.5) << "resynchronized";
+  ASSERT_TRUE(std::isfinite(free_err) && free_err > 0.0) << "no fault-free reference";
+  EXPECT_LT(late_err, bound) << "not resynchronized: the late error is not the fault-free pair's";
 }
 
 // Case 1 with `network` replaced.
