@@ -74,6 +74,7 @@ struct TraceRow {
   double t_send_s = 0.0;  ///< [s] since the link's epoch
   double delay_s = 0.0;   ///< [s], >= 0 and finite unless drop
   bool drop = false;
+  std::size_t line = 0;  ///< the row's line in its file (load_trace()), for messages; 0: none
 };
 
 /// Everything about one direction of a link.
@@ -100,7 +101,8 @@ struct LinkConfig {
   OutageConfig outage;
   ReorderMode reorder = ReorderMode::kIndependent;
   /// Seed of the loss, Gilbert-Elliott transition, duplication and regime-switching streams
-  /// (each its own stream derived from this seed). The delay models keep their own seeds.
+  /// (each its own stream derived from this seed). The delay models keep their own seeds
+  /// (delay.seed, regimes[k].delay.seed); reseed() sets them all from one seed.
   std::uint64_t seed = 1;
 
   /// Records every problem at once, with paths like "delay.max_s", "regimes[1].mean_dwell_s",
@@ -108,6 +110,17 @@ struct LinkConfig {
   /// "outage.duration_s", "reorder". Not real-time safe (allocates).
   void validate(Problems& problems) const;
 };
+
+/// The noise seed of regime `k` derived from a link's seed: distinct per regime and unrelated to
+/// the link's other streams and to another link seed's regimes (a splitmix64 counter of the link
+/// seed). The scenario loader's default for a regime without a seed.
+std::uint64_t regime_seed(std::uint64_t link_seed, std::size_t k) noexcept;
+
+/// Makes every random stream of `link` follow `seed`: the link's own (loss, Gilbert-Elliott,
+/// duplication, regime switching), each regime's delay noise (regime_seed(seed, k)) and the delay
+/// model's noise, which takes `delay_seed` (normally `seed`; another link's seed shares that
+/// link's noise). Seeds given in the configuration are replaced. Not real-time safe.
+void reseed(LinkConfig& link, std::uint64_t seed, std::uint64_t delay_seed);
 
 /// The largest delay a link can produce [s] (for sizing buffers).
 inline double max_delay_s(const LinkConfig& l) {
@@ -137,9 +150,9 @@ std::optional<LossKind> loss_kind_from_string(std::string_view name) noexcept;
 /// fields and a trailing '\r' are ignored); the first non-comment line may be the header
 /// `t_send_s,delay_s`; lines starting with '#' and blank lines are skipped. t_send_s must be
 /// finite and non-decreasing, delay_s >= 0 and finite, and there must be at least one row.
-/// Throws teleop::ConfigError naming the file and the line number of the first bad line, e.g.
-/// "trace.csv:7: expected t_send_s,delay_s or t_send_s,drop, got 'x,y'", or
-/// "trace.csv: cannot open" for a missing file. Not real-time safe.
+/// Each row keeps its line number (TraceRow::line). Throws teleop::ConfigError naming the file and
+/// the line number of the first bad line, e.g. "trace.csv:7: expected t_send_s,delay_s or
+/// t_send_s,drop, got 'x,y'", or "trace.csv: cannot open" for a missing file. Not real-time safe.
 std::vector<TraceRow> load_trace(const std::string& path);
 
 /// Writes rows in the format load_trace() reads (a header line, then one row per line with the
