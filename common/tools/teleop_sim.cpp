@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
     }
     const teleop::sim::SimResult r = teleop::sim::run(sc, opt);
     if (!quiet) {
-      const teleop::sim::Metrics& m = r.metrics;
+      const teleop::metrics::Metrics& m = r.metrics;
       std::fprintf(stderr,
                    "%steleop-sim: %s %s, %.1f s simulated in %.3f s (%.0fx real time)%s\n"
                    "  bounded %s, rms_error_late %.4g rad (t >= %g s), max_error_late %.4g rad, "

@@ -2,6 +2,8 @@
 // time by calling the next receiver, as the UDP receive thread would have.
 #include "teleop/netem/shim.hpp"
 
+#include "teleop/core/time.hpp"
+
 #include <fastdds/rtps/transport/ChainingTransport.h>
 #include <fastdds/rtps/transport/ChainingTransportDescriptor.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
@@ -20,7 +22,7 @@
 #include <thread>
 
 #include "teleop/netem/rtps_inspect.hpp"
-#include "teleop/netem/spsc_ring.hpp"
+#include "teleop/core/spsc_ring.hpp"
 
 namespace teleop::netem {
 
@@ -97,9 +99,7 @@ class ShimCore {
       return;
     }
     const Clock::time_point now = Clock::now();
-    timespec rt{};
-    clock_gettime(CLOCK_REALTIME, &rt);
-    const std::int64_t arrival_rt = static_cast<std::int64_t>(rt.tv_sec) * 1000000000 + rt.tv_nsec;
+    const std::int64_t arrival_rt = realtime_ns();
 
     bool wake = false, deliver_inline = false;
     Entry inline_entry;
@@ -279,10 +279,7 @@ class ShimCore {
         idle_.notify_all();
       }
       if (n == kBatch) continue;  // more may be due already
-      timespec cpu{};
-      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu);
-      cpu_ns_.store(static_cast<std::uint64_t>(cpu.tv_sec) * 1000000000u +
-                        static_cast<std::uint64_t>(cpu.tv_nsec),
+      cpu_ns_.store(static_cast<std::uint64_t>(clock_ns(CLOCK_THREAD_CPUTIME_ID)),
                     std::memory_order_relaxed);
       if (next_due == INT64_MAX) return;
       if (next_due <= ns_since_epoch(Clock::now())) continue;
@@ -317,13 +314,10 @@ class ShimCore {
   // CPU time Fast DDS spends inside the delivery (it would otherwise be its receive thread's).
   GroundTruth deliver(const Entry& e, const std::uint8_t* payload, bool on_shim_thread) {
     GroundTruth g = truth_of(e);
-    timespec c0{}, c1{};
-    if (on_shim_thread) clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
+    const std::int64_t c0 = on_shim_thread ? clock_ns(CLOCK_THREAD_CPUTIME_ID) : 0;
     e.rx->OnDataReceived(payload, e.size, e.local, e.remote);
     if (on_shim_thread) {
-      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
-      delivery_cpu_ns_.fetch_add(static_cast<std::uint64_t>((c1.tv_sec - c0.tv_sec) * 1000000000L +
-                                                            (c1.tv_nsec - c0.tv_nsec)),
+      delivery_cpu_ns_.fetch_add(static_cast<std::uint64_t>(clock_ns(CLOCK_THREAD_CPUTIME_ID) - c0),
                                  std::memory_order_relaxed);
     }
     const std::int64_t released = ns_since_epoch(Clock::now());

@@ -21,6 +21,8 @@
 #include <thread>
 
 #include "teleop/transport/endpoint.hpp"
+#include "teleop/core/time.hpp"
+#include "teleop/core/version.hpp"
 #include "mutate.hpp"
 #include "teleopPubSubTypes.h"
 
@@ -29,13 +31,7 @@ namespace {
 
 namespace dds = eprosima::fastdds::dds;
 
-std::int64_t clock_ns(clockid_t id) {
-  timespec ts{};
-  clock_gettime(id, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
-std::int64_t now_ns() { return clock_ns(CLOCK_REALTIME); }
-std::int64_t mono_ns() { return clock_ns(CLOCK_MONOTONIC); }
+std::int64_t now_ns() { return realtime_ns(); }
 
 // A plain participant on the pair's domain: the "master" as the endpoint under test sees it
 // (session digest and state writer), or an intruder that never completed a handshake.
@@ -75,6 +71,8 @@ class Participant {
       dds::DataWriterQos sw = dds::DATAWRITER_QOS_DEFAULT;
       sw.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
       sw.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+      // Every digest delivered: with KEEP_LAST 1 a quick second write replaces an unacked first.
+      sw.history().kind = dds::KEEP_ALL_HISTORY_QOS;
       sw.data_sharing().off();
       session_ = pub_->create_datawriter(session_topic_, sw);
     }
@@ -177,7 +175,7 @@ std::uint64_t count(const Endpoint& ep, Reject r) {
 
 TEST(Endpoint, BadSamplesFromThePinnedPeerAreDroppedCountedAndNeverDelivered) {
   const int domain = next_domain();
-  Endpoint ep(slave_options(domain), SessionDigest{"slave", 2, "aftc", kHash, "test", "0.1.0", 0});
+  Endpoint ep(slave_options(domain), SessionDigest{"slave", 2, "aftc", kHash, "test", teleop::kVersion, 0});
   Participant master(domain);
   master.announce(kHash, 0);
   ASSERT_NO_FATAL_FAILURE(handshake(ep));
@@ -232,7 +230,7 @@ TEST(Endpoint, BadSamplesFromThePinnedPeerAreDroppedCountedAndNeverDelivered) {
 
 TEST(Endpoint, OnlyThePinnedPeersWriterIsHeard) {
   const int domain = next_domain();
-  Endpoint ep(slave_options(domain), SessionDigest{"slave", 2, "aftc", kHash, "test", "0.1.0", 0});
+  Endpoint ep(slave_options(domain), SessionDigest{"slave", 2, "aftc", kHash, "test", teleop::kVersion, 0});
   Participant master(domain), intruder(domain);
   ASSERT_TRUE(intruder.matched());
   // Before any handshake nothing is heard, and nothing is kept.
@@ -267,7 +265,7 @@ TEST(Endpoint, SeqBeyondTheSessionClockIsRejectedAndDoesNotMoveLastSeq) {
   const int domain = next_domain();
   EndpointOptions o = slave_options(domain);
   o.limits.max_future_ns = 1'000'000'000;  // 1000 steps of clock error
-  Endpoint ep(o, SessionDigest{"slave", 2, "aftc", kHash, "test", "0.1.0", 0});
+  Endpoint ep(o, SessionDigest{"slave", 2, "aftc", kHash, "test", teleop::kVersion, 0});
   Participant master(domain);
   master.announce(kHash, 0);
   ASSERT_NO_FATAL_FAILURE(handshake(ep));
@@ -285,7 +283,7 @@ TEST(Endpoint, SeqBeyondTheSessionClockIsRejectedAndDoesNotMoveLastSeq) {
 
 TEST(Endpoint, APeerThatAnnouncesItsShutdownIsLostAtOnce) {
   const int domain = next_domain();
-  Endpoint ep(slave_options(domain), SessionDigest{"slave", 2, "aftc", kHash, "test", "0.1.0", 0});
+  Endpoint ep(slave_options(domain), SessionDigest{"slave", 2, "aftc", kHash, "test", teleop::kVersion, 0});
   Participant master(domain), intruder(domain);
   master.announce(kHash, 0);
   ASSERT_NO_FATAL_FAILURE(handshake(ep));
@@ -309,7 +307,7 @@ TEST(Endpoint, APeerWhoseWriterGoesIsLostAtOnce) {
   for (const bool whole_participant : {false, true}) {
     const int domain = next_domain();
     Endpoint ep(slave_options(domain),
-                SessionDigest{"slave", 2, "aftc", kHash, "test", "0.1.0", 0});
+                SessionDigest{"slave", 2, "aftc", kHash, "test", teleop::kVersion, 0});
     Participant master(domain), intruder(domain);
     master.announce(kHash, 0);
     ASSERT_NO_FATAL_FAILURE(handshake(ep));
@@ -340,7 +338,7 @@ TEST(Endpoint, APeerWhoseWriterGoesIsLostAtOnce) {
 TEST(Endpoint, ARestartedPeerIsAdoptedOnlyThroughTheRejoinHandshake) {
   const int domain = next_domain();
   const std::int64_t start = now_ns() - 1'000'000'000;
-  SessionDigest mine{"slave", 2, "aftc", kHash, "test", "0.1.0", 0};
+  SessionDigest mine{"slave", 2, "aftc", kHash, "test", teleop::kVersion, 0};
   Endpoint ep(slave_options(domain), mine);
   Participant master(domain);
   master.announce(kHash, start);
@@ -387,7 +385,7 @@ TEST(Endpoint, ARestartedPeerIsAdoptedOnlyThroughTheRejoinHandshake) {
 TEST(Endpoint, FuzzedSamplesFromThePinnedWriterNeverReachTheControllerInvalid) {
   const int domain = next_domain();
   EndpointOptions o = slave_options(domain);
-  Endpoint ep(o, SessionDigest{"slave", 2, "aftc", kHash, "test", "0.1.0", 0});
+  Endpoint ep(o, SessionDigest{"slave", 2, "aftc", kHash, "test", teleop::kVersion, 0});
   Participant master(domain);
   master.announce(kHash, 0);
   ASSERT_NO_FATAL_FAILURE(handshake(ep));

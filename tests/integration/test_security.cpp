@@ -12,6 +12,8 @@
 #include <fastrtps/utils/IPLocator.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <gtest/gtest.h>
+#include "teleop/core/time.hpp"
+#include "teleop/core/version.hpp"
 #include <linux/if_packet.h>
 #include <net/ethernet.h>
 #include <net/if.h>
@@ -56,11 +58,7 @@ namespace rtps = eprosima::fastdds::rtps;
 namespace frtps = eprosima::fastrtps::rtps;
 using namespace std::chrono_literals;
 
-std::int64_t now_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
+std::int64_t now_ns() { return teleop::realtime_ns(); }
 
 // Domains of this process (parallel test processes get other ones).
 int pair_domain() { return 160 + static_cast<int>(getpid() % 30); }
@@ -318,9 +316,9 @@ class SecuredPair : public ::testing::Test {
   static void SetUpTestSuite() {
     disable_intraprocess();
     master_ = new Endpoint(side_options(Side::kMaster),
-                           SessionDigest{"master", 2, "aftc", 42, "security", "0.1.0", 0});
+                           SessionDigest{"master", 2, "aftc", 42, "security", teleop::kVersion, 0});
     slave_ = new Endpoint(side_options(Side::kSlave),
-                          SessionDigest{"slave", 2, "aftc", 42, "security", "0.1.0", 0});
+                          SessionDigest{"slave", 2, "aftc", 42, "security", teleop::kVersion, 0});
   }
   static void TearDownTestSuite() {
     delete slave_;

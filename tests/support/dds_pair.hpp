@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "teleop/core/time.hpp"
 #include "teleop/netem/shim.hpp"
 #include "teleopPubSubTypes.h"
 
@@ -34,11 +35,7 @@ namespace teleop::testing {
 
 namespace dds = eprosima::fastdds::dds;
 
-inline std::int64_t realtime_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
+using teleop::realtime_ns;
 
 /// A sample as the receiving test saw it.
 struct Received {

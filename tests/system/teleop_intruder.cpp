@@ -35,17 +35,14 @@
 #include <thread>
 
 #include "mutate.hpp"
+#include "teleop/core/time.hpp"
 #include "teleopPubSubTypes.h"
 
 namespace {
 
 namespace fdds = eprosima::fastdds::dds;
 
-std::int64_t now_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
+std::int64_t now_ns() { return teleop::realtime_ns(); }
 
 // The newest sample and digest of the real master, as any participant on the domain sees them.
 struct Eavesdropper : fdds::DataReaderListener {

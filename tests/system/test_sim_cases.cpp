@@ -359,8 +359,30 @@ TEST(BadInput, TraceWithDropRowsUnderThePaperChannelExitsTwo) {
           dir.string() + " -q");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string csv = slurp(dir / "trajectory.csv");
-  EXPECT_EQ(csv.find("nan"), std::string::npos);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 301);
+  // The ages at use are finite throughout; the transport delays are NaN ("no sample yet") only
+  // before the first sample arrives, finite after.
+  std::istringstream lines(csv);
+  std::string line;
+  std::getline(lines, line);
+  std::vector<std::string> header;
+  for (std::istringstream h(line); std::getline(h, line, ',');) header.push_back(line);
+  const auto col = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const std::size_t age = col("dTm"), transport = col("dTm_transport");
+  ASSERT_LT(transport, header.size());
+  bool arrived = false;
+  std::size_t rows = 0;
+  for (std::string row; std::getline(lines, row); ++rows) {
+    std::vector<std::string> cells;
+    for (std::istringstream r(row); std::getline(r, line, ',');) cells.push_back(line);
+    ASSERT_EQ(cells.size(), header.size()) << row;
+    EXPECT_NE(cells[age], "nan") << row;
+    if (cells[transport] != "nan") arrived = true;
+    if (arrived) EXPECT_NE(cells[transport], "nan") << row;
+  }
+  EXPECT_TRUE(arrived);
 }
 
 TEST(PacketChannel, Case1OverThePacketChannelWithLoss) {

@@ -403,7 +403,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     pr.add("safety.watchdog_age_s", sf.watchdog_age_s(), "must be >= 0 (0: automatic)");
   } else {
     Problems safety;
-    safety_for(out, false).validate(safety);
+    safety_for(out, Side::kSlave).validate(safety);
     pr.merge(safety, "safety");
   }
 
@@ -444,10 +444,12 @@ void check_channel(const NetworkConfig& network, Problems& problems) {
   }
 }
 
-control::SafetyParams safety_for(const Scenario& sc, bool master) {
+control::SafetyParams safety_for(const Scenario& sc, Side side) {
   control::SafetyParams p = sc.safety;
   if (p.watchdog_age_s == 0.0) {
-    const netem::LinkConfig& in = master ? sc.network.backward.link : sc.network.forward.link;
+    // The incoming link: the master receives the backward one, the slave the forward one.
+    const netem::LinkConfig& in =
+        side == Side::kMaster ? sc.network.backward.link : sc.network.forward.link;
     p.watchdog_age_s = netem::max_delay_s(in) + 0.5;
   }
   return p;

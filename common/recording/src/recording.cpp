@@ -87,6 +87,8 @@ void Writer::write(const StepRecord& s) {
   put(p->mutable_fe(), s.fe);
   p->set_dtm(s.dtm);
   p->set_dts(s.dts);
+  p->set_dtm_transport(s.dtm_transport);
+  p->set_dts_transport(s.dts_transport);
   p->set_wm_norm(s.wm_norm);
   p->set_ws_norm(s.ws_norm);
   p->set_dt_est_s(s.dt_est_s);
@@ -165,6 +167,8 @@ Contents read(const std::string& path) {
     s.fe = get(p.fe());
     s.dtm = p.dtm();
     s.dts = p.dts();
+    s.dtm_transport = p.dtm_transport();
+    s.dts_transport = p.dts_transport();
     s.wm_norm = p.wm_norm();
     s.ws_norm = p.ws_norm();
     s.dt_est_s = p.dt_est_s();

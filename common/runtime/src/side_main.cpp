@@ -8,6 +8,7 @@
 #include <iostream>
 
 #include "teleop/runtime/side.hpp"
+#include "teleop/core/time.hpp"
 
 namespace teleop::runtime {
 namespace {
@@ -17,9 +18,7 @@ std::atomic<std::int64_t> g_signal_unix_ns{0};
 // Async-signal-safe: lock-free atomics and clock_gettime only.
 extern "C" void on_signal(int sig) {
   if (g_signal.load() == 0) {
-    timespec ts{};
-    clock_gettime(CLOCK_REALTIME, &ts);
-    g_signal_unix_ns.store(static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec);
+    g_signal_unix_ns.store(realtime_ns());
     g_signal.store(sig);
   }
   g_stop.store(true);

@@ -1,6 +1,8 @@
 // The DDS side of one process. The only file where the IDL types appear.
 #include "teleop/transport/endpoint.hpp"
 
+#include "teleop/core/time.hpp"
+
 #include <fastrtps/utils/IPLocator.h>
 
 #include <time.h>
@@ -26,8 +28,6 @@
 namespace teleop::transport {
 
 namespace dds = eprosima::fastdds::dds;
-
-const char* to_string(Side s) noexcept { return s == Side::kMaster ? "master" : "slave"; }
 
 const char* to_string(PeerGone g) noexcept {
   switch (g) {
@@ -84,12 +84,6 @@ std::array<std::uint8_t, 12> to_bytes(const Prefix& p) {
   std::array<std::uint8_t, 12> b{};
   for (std::size_t k = 0; k < b.size(); ++k) b[k] = p.value[k];
   return b;
-}
-
-std::int64_t clock_ns(clockid_t id) {
-  timespec ts{};
-  clock_gettime(id, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
 }
 
 SessionDigest from_idl(const teleop::SessionInfo& s) {

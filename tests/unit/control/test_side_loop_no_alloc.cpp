@@ -1,13 +1,14 @@
-// The networked side's control step allocates nothing and takes no lock: SideLoop::step, the
-// mailbox read, the queue pushes and the semaphore post the control thread does each period,
-// through the safe hold, the return from it and the limits too.
+// The networked side's control tick allocates nothing and takes no lock: ControlTick::run, the
+// very function the control thread calls each period (the side's step, the mailbox read, the
+// queue pushes, the semaphore post, the live figures), through the safe hold, the return from it
+// and the limits too.
 #include <gtest/gtest.h>
 #include <semaphore.h>
 
 #include "alloc_counter.hpp"
 #include "teleop/config/scenario.hpp"
-#include "teleop/netem/spsc_ring.hpp"
-#include "teleop/runtime/side_loop.hpp"
+#include "teleop/core/spsc_ring.hpp"
+#include "teleop/runtime/control_tick.hpp"
 
 namespace teleop::runtime {
 namespace {
@@ -23,15 +24,18 @@ void step_allocates_nothing(const char* file, bool master) {
   own.limits.position_min_rad.assign(N, -0.1);
   own.limits.position_max_rad.assign(N, 0.1);
   SideLoop<N> loop;
-  loop.configure(sc, master);
-  transport::Mailbox<transport::StateSample> inbox;
-  netem::SpscRing<transport::StateSample> pub_q(64);
-  netem::SpscRing<StepLog> log_q(64);
+  loop.configure(sc, master ? Side::kMaster : Side::kSlave);
+  Mailbox<transport::StateSample> inbox;
+  SpscRing<transport::StateSample> pub_q(64);
+  SpscRing<StepLog> log_q(64);
   sem_t sem;
   sem_init(&sem, 0, 0);
-  transport::StateSample remote, out, popped;
+  Live live;
+  const TickIo io{&inbox, &pub_q, &sem, &log_q, &live};
+  ControlTick<N> tick(loop, io);  // the control thread's own tick
+  transport::StateSample remote, popped;
   remote.dof = N;
-  StepLog log, log_out;
+  StepLog log_out;
   int holds = 0, limited = 0;
   testing::AllocationScope scope;
   for (std::int64_t k = 0; k < 3000; ++k) {
@@ -43,17 +47,17 @@ void step_allocates_nothing(const char* file, bool master) {
       remote.delay_est_ns = 50'000'000;
       inbox.write(remote);
     }
-    loop.step(k, now_ns, k == 2500, inbox, out, log);
-    holds += log.mode == control::SafetyMode::kHold;
-    limited |= log.limit_flags;
-    if (pub_q.push(out)) sem_post(&sem);
-    log_q.push(log);
+    tick.run(k, now_ns - 20'000, now_ns, k == 2500);
+    holds += tick.log().mode == control::SafetyMode::kHold;
+    limited |= tick.log().limit_flags;
     pub_q.pop(&popped, 1);  // the other threads' side, to keep the queues from filling
     log_q.pop(&log_out, 1);
     sem_trywait(&sem);
   }
   EXPECT_EQ(scope.count(), 0u) << file << (master ? " master" : " slave");
-  EXPECT_TRUE(std::isfinite(out.tau[0]));
+  EXPECT_TRUE(std::isfinite(tick.out().tau[0]));
+  EXPECT_EQ(live.k.load(), 2999);
+  EXPECT_GE(tick.holds_seen(), 1u);
   EXPECT_GT(holds, 500) << "the gap and the DDS report should have held";
   EXPECT_NE(limited, 0) << "the tight limits should have acted";
   sem_destroy(&sem);

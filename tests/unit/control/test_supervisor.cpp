@@ -32,7 +32,7 @@ struct Loop {
 
   explicit Loop(SafetyParams sp = {}, LimitParams lim = {}, bool master = false) {
     ctrl.configure(ControllerKind::kAftc, AftcParams{}, FtcParams{}, arm(1.0, 1.0), h);
-    sup.configure(sp, lim, arm(1.0, 1.0), master, h);
+    sup.configure(sp, lim, arm(1.0, 1.0), master ? Side::kMaster : Side::kSlave, h);
     plant.set_state(Vec<2>(0.3, -0.2), Vec<2>::Zero());
   }
 
@@ -209,7 +209,7 @@ TEST(Supervisor, BadSettingsAreRejectedAtConfigure) {
   lim.position_max_rad = {0.0, 1.0};
   Supervisor<2> s;
   try {
-    s.configure(sp, lim, arm(1, 1), false, 0.001);
+    s.configure(sp, lim, arm(1, 1), Side::kSlave, 0.001);
     FAIL() << "accepted";
   } catch (const ConfigError& e) {
     const std::string w = e.what();

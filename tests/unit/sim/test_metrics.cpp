@@ -4,9 +4,9 @@
 #include <cmath>
 
 #include "teleop/core/json.hpp"
-#include "teleop/sim/metrics.hpp"
+#include "teleop/metrics/metrics.hpp"
 
-namespace teleop::sim {
+namespace teleop::metrics {
 namespace {
 
 recording::StepRecord step(double t, double em, double es, double fm, double fs) {
@@ -17,8 +17,10 @@ recording::StepRecord step(double t, double em, double es, double fm, double fs)
   s.es[0] = es;
   s.fm[0] = fm;
   s.fs[0] = fs;
-  s.dtm = 0.1 * t;
+  s.dtm = 0.1 * t;  // the age at use
   s.dts = 0.2;
+  s.dtm_transport = 0.05 * t;  // the transport delay: another figure
+  s.dts_transport = 0.1;
   return s;
 }
 
@@ -45,8 +47,37 @@ TEST(Metrics, DefinitionsOnAHandMadeRun) {
   // TV: master |2|+|1|+0+0 = 3, slave 0+|1|+0+|3| = 4; 7 over 5 s.
   EXPECT_DOUBLE_EQ(m.torque_tv_rate_nm_per_s, 7.0 / 5.0);
   EXPECT_TRUE(m.bounded);
-  EXPECT_DOUBLE_EQ(m.delay_bwd_ms.p50, 200.0);
-  EXPECT_DOUBLE_EQ(m.delay_fwd_ms.max, 400.0);
+  EXPECT_DOUBLE_EQ(m.age_bwd_ms.p50, 200.0);
+  EXPECT_DOUBLE_EQ(m.age_fwd_ms.max, 400.0);
+  EXPECT_DOUBLE_EQ(m.delay_bwd_ms.p50, 100.0);
+  EXPECT_DOUBLE_EQ(m.delay_fwd_ms.max, 200.0);
+}
+
+// A merged networked run where the slave was missing for a while (restarted): the master's
+// figures keep all of its run, the absent steps count for nothing.
+TEST(Metrics, AnAbsentSideIsLeftOut) {
+  MetricsSettings set;
+  set.late_from_s = 0.0;
+  set.step_s = 1.0;
+  MetricsAccumulator acc("aftc", set);
+  recording::StepRecord a = step(0, 0.1, 0.2, 1, 1);
+  recording::StepRecord gone = step(1, 0.1, 0, 1, 0);
+  gone.has_slave = false;
+  gone.es.assign(1, NAN);
+  gone.fs.assign(1, NAN);
+  gone.qs.assign(1, NAN);
+  gone.mode_s = 0;
+  recording::StepRecord b = step(2, 0.1, 0.2, 1, 1);
+  a.mode_m = gone.mode_m = 1;  // the master holds while the slave is away
+  acc.add(a);
+  acc.add(gone);
+  acc.add(b);
+  const Metrics m = acc.finish();
+  EXPECT_TRUE(m.bounded) << "NaN of an absent side is not divergence";
+  EXPECT_NEAR(m.rms_error_late_rad, std::sqrt((0.04 + 0.01 + 0.04) / 3.0), 1e-15);
+  EXPECT_DOUBLE_EQ(m.safe_hold_s_master, 2.0);
+  EXPECT_EQ(m.safe_hold_entries_master, 1u);
+  EXPECT_DOUBLE_EQ(m.torque_tv_rate_nm_per_s, 0.0) << "no step across the gap";
 }
 
 TEST(Metrics, NeverSettlingIsNullAndNanIsUnbounded) {
@@ -78,4 +109,4 @@ TEST(Metrics, JsonHasTheDesignKeys) {
 }
 
 }  // namespace
-}  // namespace teleop::sim
+}  // namespace teleop::metrics

@@ -1,6 +1,8 @@
 // The validated scenario as plain C++ structs: what the loader hands to sim, control and netem.
 #pragma once
 
+#include "teleop/core/side.hpp"
+
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -131,7 +133,11 @@ const char* to_string(ControllerKind kind) noexcept;
 
 /// One side's safety settings, the automatic watchdog age resolved: the incoming link's largest
 /// delay plus 0.5 s (the master receives the backward link, the slave the forward one).
-control::SafetyParams safety_for(const Scenario& sc, bool master);
+control::SafetyParams safety_for(const Scenario& sc, Side side);
+/// The scenario's configuration of one side.
+inline const SideConfig& side_config(const Scenario& sc, Side side) {
+  return side == Side::kMaster ? sc.master : sc.slave;
+}
 /// Records what a network's links cannot do under its channel semantics. Under the paper
 /// channel (the receiver reads the sender's history at t - dT(t), with no per-packet fate): loss,
 /// duplication and outages (path "network.forward", ...) and a trace with a drop row (path

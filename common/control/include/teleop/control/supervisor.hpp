@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "teleop/control/side_controller.hpp"
+#include "teleop/core/side.hpp"
 #include "teleop/dynamics/planar_arm.hpp"
 
 namespace teleop::control {
@@ -96,13 +97,13 @@ class Supervisor {
 
   /// May throw ConfigError (configuration time only).
   void configure(const SafetyParams& safety, const LimitParams& limits,
-                 const dynamics::ArmParams<N>& nominal, bool master, double step_s) {
+                 const dynamics::ArmParams<N>& nominal, Side side, double step_s) {
     Problems pr;
     safety.validate(pr);
     limits.validate(pr, N);
     pr.throw_if_any("safety");
     p_ = safety;
-    master_ = master;
+    master_ = side == Side::kMaster;
     h_ = step_s;
     arm_ = dynamics::PlanarArm<N>(nominal);
     auto fill = [](const std::vector<double>& v, double off, VecN& out) {

@@ -28,12 +28,18 @@ struct HeaderInfo {
 struct StepRecord {
   double t = 0.0;
   std::vector<double> qm, qs, dqm, dqs, em, es, dem, des, sm, ss, fm, fs, fh, fe;
-  double dtm = 0.0, dts = 0.0, wm_norm = 0.0, ws_norm = 0.0;
+  /// The sample in use, each direction: its age at use t - t_send (the paper's dT(t)) and its
+  /// transport delay t_recv - t_send [s]; NaN where unknown (before the first sample).
+  double dtm = 0.0, dts = 0.0, dtm_transport = 0.0, dts_transport = 0.0;
+  double wm_norm = 0.0, ws_norm = 0.0;
   // Networked sides only (zero in teleop-sim): the incoming direction's sample in use.
   double dt_est_s = 0.0, dt_true_s = 0.0, offset_est_s = 0.0, lateness_s = 0.0;
   std::int64_t remote_seq = -1;
   // The safety layer (control::SafetyMode and LimitBit values) of each side.
   int mode_m = 0, mode_s = 0, limits_m = 0, limits_s = 0;
+  /// In memory only (a merged networked run): whether each side has a record of this step; an
+  /// absent side's values are NaN and the figures leave them out.
+  bool has_master = true, has_slave = true;
   /// Sizes every vector to dof (zeros).
   void resize(int dof);
 };

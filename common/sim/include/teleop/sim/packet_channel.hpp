@@ -4,6 +4,7 @@
 #pragma once
 
 #include <algorithm>
+#include <limits>
 #include <vector>
 
 #include "teleop/netem/link.hpp"
@@ -45,6 +46,7 @@ class PacketChannel {
         newest_seq_ = p.seq;
         newest_ = p.sample;
         newest_t_send_ = p.t_send_s;
+        newest_delay_ = p.due_s - p.t_send_s;
       }
       heap_.pop_back();
     }
@@ -54,6 +56,11 @@ class PacketChannel {
   /// Age of the held sample at t (t minus its send time): the delay the controller sees; 0 before
   /// the first arrival.
   double age_s(double t) const noexcept { return newest_seq_ < 0 ? 0.0 : t - newest_t_send_; }
+  /// Transport delay of the held sample (its due time minus its send time); NaN before the first
+  /// arrival.
+  double transport_s() const noexcept {
+    return newest_seq_ < 0 ? std::numeric_limits<double>::quiet_NaN() : newest_delay_;
+  }
   /// The watchdog's age: as age_s, but before the first arrival the initial stand-in counts as
   /// sent at t = 0.
   double data_age_s(double t) const noexcept { return newest_seq_ < 0 ? t : t - newest_t_send_; }
@@ -77,6 +84,7 @@ class PacketChannel {
   Sample<N> newest_;
   long newest_seq_ = -1;
   double newest_t_send_ = 0.0;
+  double newest_delay_ = 0.0;
 };
 
 }  // namespace teleop::sim

@@ -6,14 +6,13 @@
 #include <vector>
 
 #include "teleop/core/types.hpp"
+#include "teleop/side/side_step.hpp"
 
 namespace teleop::sim {
 
 /// What one side sends each step.
 template <int N>
-struct Sample {
-  Vec<N> q = Vec<N>::Zero(), dq = Vec<N>::Zero(), ddq = Vec<N>::Zero();
-};
+using Sample = side::Sample<N>;
 
 /// Ring buffer of one sender's samples at t_k = k h. Capacity is fixed at construction (config
 /// time); push() and read() do not allocate.

@@ -9,7 +9,8 @@
 #include <string>
 
 #include "teleop/config/scenario.hpp"
-#include "teleop/sim/metrics.hpp"
+#include "teleop/core/version.hpp"
+#include "teleop/metrics/metrics.hpp"
 
 namespace teleop::sim {
 
@@ -18,14 +19,14 @@ struct SimOptions {
   std::optional<std::uint64_t> seed;  ///< overrides the network seeds (forward N, backward N+1)
   /// Called now and then with (simulated t, duration); may print progress. Optional.
   std::function<void(double, double)> progress;
-  std::string software_version = "0.1.0";
+  std::string software_version = kVersion;
   /// When set and it becomes true (a signal handler), the loop stops at the next check (every
   /// 1000 steps) and the outputs are closed complete for the steps run so far.
   const std::atomic<bool>* stop = nullptr;
 };
 
 struct SimResult {
-  Metrics metrics;
+  metrics::Metrics metrics;
   double wall_s = 0.0;       ///< wall-clock time of the loop
   bool interrupted = false;  ///< SimOptions::stop ended the run early
   std::string recording_path, trajectory_path, metrics_path;

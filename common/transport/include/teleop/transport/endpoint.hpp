@@ -12,17 +12,18 @@
 #include <string>
 #include <vector>
 
+#include "teleop/core/side.hpp"
 #include "teleop/netem/shim.hpp"
 #include "teleop/transport/clock.hpp"
 #include "teleop/transport/clock_sync.hpp"
-#include "teleop/transport/mailbox.hpp"
+#include "teleop/core/mailbox.hpp"
 #include "teleop/transport/sample.hpp"
 #include "teleop/transport/security.hpp"
 
 namespace teleop::transport {
 
-enum class Side { kMaster, kSlave };
-const char* to_string(Side s) noexcept;
+using teleop::Side;
+using teleop::to_string;
 
 /// What each side tells the other; mismatched sides refuse each other.
 struct SessionDigest {

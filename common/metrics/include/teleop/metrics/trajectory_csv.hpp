@@ -1,6 +1,8 @@
 // trajectory.csv: one row every log period with the columns the issue fixes
-// (t, qm_*, qs_*, dqm_*, dqs_*, em_*, es_*, Sm_*, Ss_*, Fm_*, Fs_*, Fh_*, Fe_*, dTm, dTs), then the
-// velocity errors dem_*, des_*.
+// (t, qm_*, qs_*, dqm_*, dqs_*, em_*, es_*, Sm_*, Ss_*, Fm_*, Fs_*, Fh_*, Fe_*, dTm, dTs: the age
+// at use of the sample in use, t - t_send), then the velocity errors dem_*, des_*, the safety
+// modes mode_m, mode_s, and the transport delays of the samples in use dTm_transport,
+// dTs_transport (t_recv - t_send).
 #pragma once
 
 #include <cstdio>
@@ -8,7 +10,7 @@
 
 #include "teleop/recording/recording.hpp"
 
-namespace teleop::sim {
+namespace teleop::metrics {
 
 class TrajectoryCsv {
  public:
@@ -31,4 +33,4 @@ class TrajectoryCsv {
 /// Steps per row for a log period and a control step (at least 1).
 long decimation_for(double log_period_s, double step_s);
 
-}  // namespace teleop::sim
+}  // namespace teleop::metrics

@@ -5,7 +5,7 @@
 #include <atomic>
 #include <cstdint>
 
-namespace teleop::transport {
+namespace teleop {
 
 template <typename T>
 class Mailbox {
@@ -35,4 +35,4 @@ class Mailbox {
   std::atomic<std::uint32_t> middle_{2};  // shared: index | kFresh
 };
 
-}  // namespace teleop::transport
+}  // namespace teleop

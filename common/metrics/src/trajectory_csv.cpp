@@ -1,12 +1,12 @@
 // trajectory.csv writer.
-#include "teleop/sim/trajectory_csv.hpp"
+#include "teleop/metrics/trajectory_csv.hpp"
 
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
 
-namespace teleop::sim {
+namespace teleop::metrics {
 
 long decimation_for(double log_period_s, double step_s) {
   const long d = std::lround(log_period_s / step_s);
@@ -28,7 +28,9 @@ TrajectoryCsv::TrajectoryCsv(const std::string& path, int dof, long decimation)
     for (int j = 1; j <= dof; ++j) h += std::string(",") + name + "_" + std::to_string(j);
   }
   // And the safety layer's mode per side (0 control, 1 safe hold, 2 resuming).
-  h += ",mode_m,mode_s\n";
+  h += ",mode_m,mode_s";
+  // The transport delay of the sample in use (dTm, dTs above are its age at use, t - t_send).
+  h += ",dTm_transport,dTs_transport\n";
   std::fputs(h.c_str(), f_);
 }
 
@@ -56,6 +58,8 @@ void TrajectoryCsv::add(const recording::StepRecord& s) {
   }
   put(s.mode_m);
   put(s.mode_s);
+  put(s.dtm_transport);
+  put(s.dts_transport);
   *p++ = '\n';
   std::fwrite(buf, 1, static_cast<size_t>(p - buf), f_);
 }
@@ -65,4 +69,4 @@ void TrajectoryCsv::close() {
   f_ = nullptr;
 }
 
-}  // namespace teleop::sim
+}  // namespace teleop::metrics

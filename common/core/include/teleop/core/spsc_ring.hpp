@@ -6,7 +6,7 @@
 #include <type_traits>
 #include <vector>
 
-namespace teleop::netem {
+namespace teleop {
 
 template <typename T>
 class SpscRing {
@@ -50,4 +50,4 @@ class SpscRing {
   alignas(64) std::atomic<std::size_t> tail_{0};
 };
 
-}  // namespace teleop::netem
+}  // namespace teleop

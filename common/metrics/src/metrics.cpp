@@ -1,11 +1,13 @@
 // metrics.json figures from step records.
-#include "teleop/sim/metrics.hpp"
+#include "teleop/metrics/metrics.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-namespace teleop::sim {
+#include "teleop/core/json_writer.hpp"
+
+namespace teleop::metrics {
 namespace {
 
 // Largest |x|; NaN if any entry is NaN (std::max would drop it).
@@ -38,44 +40,28 @@ double tv(const std::vector<double>& now, const std::vector<double>& prev) {
   return s;
 }
 
-Percentiles percentiles_ms(std::vector<double> v) {
-  Percentiles p;
-  if (v.empty()) return {NAN, NAN, NAN};  // written as null: nothing was measured
-  std::sort(v.begin(), v.end());
-  auto at = [&](double q) {
-    const size_t idx = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1;
-    return 1e3 * v[std::min(idx, v.size() - 1)];
-  };
-  p.p50 = at(0.50);
-  p.p99 = at(0.99);
-  p.max = 1e3 * v.back();
-  return p;
+// In ms; null (NaN) when nothing was measured. Unknown values (NaN) are left out.
+Percentiles percentiles_ms(const std::vector<double>& v) {
+  const Percentiles p = percentiles(v);
+  return {1e3 * p.p50, 1e3 * p.p99, 1e3 * p.max};
 }
 
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
+using json::number;
 
 std::string pct(const Percentiles& p) {
-  return "{\"p50\": " + num(p.p50) + ", \"p99\": " + num(p.p99) + ", \"max\": " + num(p.max) + "}";
+  return "{\"p50\": " + number(p.p50) + ", \"p99\": " + number(p.p99) + ", \"max\": " + number(p.max) + "}";
 }
 
 }  // namespace
-
-Percentiles percentiles(std::vector<double> v) {
-  Percentiles p = percentiles_ms(std::move(v));
-  return {p.p50 * 1e-3, p.p99 * 1e-3, p.max * 1e-3};
-}
 
 MetricsAccumulator::MetricsAccumulator(std::string controller, const MetricsSettings& settings)
     : controller_(std::move(controller)), s_(settings) {}
 
 void MetricsAccumulator::add(const recording::StepRecord& st) {
   if (steps_ == 0) first_t_ = st.t;
-  const double em = max_abs(st.em), es = max_abs(st.es);
+  // A side absent from a merged step (not started yet, restarted, ended early) is left out.
+  const double em = st.has_master ? max_abs(st.em) : 0.0;
+  const double es = st.has_slave ? max_abs(st.es) : 0.0;
   const double E = std::isnan(em) ? em : std::max(em, es);
   if (st.t >= s_.late_from_s) {
     sum_sq_late_ += E * E;
@@ -86,18 +72,27 @@ void MetricsAccumulator::add(const recording::StepRecord& st) {
     violated_ = true;
     settle_t_ = st.t + s_.step_s;  // earliest candidate: the next step
   }
-  peak_ = std::max({peak_, max_abs(st.fm), max_abs(st.fs)});
+  if (st.has_master) peak_ = std::max(peak_, max_abs(st.fm));
+  if (st.has_slave) peak_ = std::max(peak_, max_abs(st.fs));
   if (steps_ > 0) {
-    tv_ += tv(st.fm, prev_fm_) + tv(st.fs, prev_fs_);
-    max_step_ = std::max({max_step_, max_step(st.fm, prev_fm_), max_step(st.fs, prev_fs_)});
+    const bool m = st.has_master && prev_has_m_, s = st.has_slave && prev_has_s_;
+    tv_ += (m ? tv(st.fm, prev_fm_) : 0.0) + (s ? tv(st.fs, prev_fs_) : 0.0);
+    max_step_ = std::max({max_step_, m ? max_step(st.fm, prev_fm_) : 0.0,
+                          s ? max_step(st.fs, prev_fs_) : 0.0});
   }
+  prev_has_m_ = st.has_master;
+  prev_has_s_ = st.has_slave;
   constexpr int kHold = 1;  // control::SafetyMode::kHold
-  hold_m_ += st.mode_m == kHold;
-  hold_s_ += st.mode_s == kHold;
-  entries_m_ += st.mode_m == kHold && prev_mode_m_ != kHold;
-  entries_s_ += st.mode_s == kHold && prev_mode_s_ != kHold;
-  prev_mode_m_ = st.mode_m;
-  prev_mode_s_ = st.mode_s;
+  if (st.has_master) {
+    hold_m_ += st.mode_m == kHold;
+    entries_m_ += st.mode_m == kHold && prev_mode_m_ != kHold;
+    prev_mode_m_ = st.mode_m;
+  }
+  if (st.has_slave) {
+    hold_s_ += st.mode_s == kHold;
+    entries_s_ += st.mode_s == kHold && prev_mode_s_ != kHold;
+    prev_mode_s_ = st.mode_s;
+  }
   const int lim = st.limits_m | st.limits_s;
   lim_torque_ += (lim & 1) != 0;
   lim_velocity_ += (lim & 2) != 0;
@@ -105,17 +100,23 @@ void MetricsAccumulator::add(const recording::StepRecord& st) {
   prev_fm_ = st.fm;
   prev_fs_ = st.fs;
   const double L = s_.bound_limit;
-  for (const std::vector<double>* v :
-       {&st.qm, &st.qs, &st.dqm, &st.dqs, &st.em, &st.es, &st.fm, &st.fs}) {
-    if (!finite_below(*v, L)) bounded_ = false;
+  if (st.has_master) {
+    for (const std::vector<double>* v : {&st.qm, &st.dqm, &st.em, &st.fm})
+      if (!finite_below(*v, L)) bounded_ = false;
   }
-  dtm_.push_back(st.dtm);
-  dts_.push_back(st.dts);
+  if (st.has_slave) {
+    for (const std::vector<double>* v : {&st.qs, &st.dqs, &st.es, &st.fs})
+      if (!finite_below(*v, L)) bounded_ = false;
+  }
+  dtm_.push_back(st.dtm_transport);
+  dts_.push_back(st.dts_transport);
+  age_m_.push_back(st.dtm);
+  age_s_.push_back(st.dts);
   ++steps_;
 }
 
 void MetricsAccumulator::commit(std::size_t steps) {
-  for (std::vector<double>* v : {&dtm_, &dts_}) {
+  for (std::vector<double>* v : {&dtm_, &dts_, &age_m_, &age_s_}) {
     v->resize(v->size() + steps);
     v->resize(v->size() - steps);
   }
@@ -141,6 +142,8 @@ Metrics MetricsAccumulator::finish() const {
   m.bounded = bounded_ && std::isfinite(m.rms_error_late_rad) && std::isfinite(peak_);
   m.delay_fwd_ms = percentiles_ms(dtm_);
   m.delay_bwd_ms = percentiles_ms(dts_);
+  m.age_fwd_ms = percentiles_ms(age_m_);
+  m.age_bwd_ms = percentiles_ms(age_s_);
   m.safe_hold_s_master = static_cast<double>(hold_m_) * s_.step_s;
   m.safe_hold_s_slave = static_cast<double>(hold_s_) * s_.step_s;
   m.safe_hold_entries_master = entries_m_;
@@ -155,35 +158,37 @@ Metrics MetricsAccumulator::finish() const {
 std::vector<std::pair<std::string, std::string>> to_pairs(const Metrics& m) {
   std::vector<std::pair<std::string, std::string>> pairs = {
       {"controller", "\"" + m.controller + "\""},
-      {"duration_s", num(m.duration_s)},
-      {"settle_time_s", m.settle_time_s ? num(*m.settle_time_s) : "null"},
-      {"settle_tol_rad", num(m.settle_tol_rad)},
-      {"rms_error_late_rad", num(m.rms_error_late_rad)},
-      {"max_error_late_rad", num(m.max_error_late_rad)},
-      {"late_from_s", num(m.late_from_s)},
-      {"peak_torque_nm", num(m.peak_torque_nm)},
-      {"torque_tv_rate_nm_per_s", num(m.torque_tv_rate_nm_per_s)},
+      {"duration_s", number(m.duration_s)},
+      {"settle_time_s", m.settle_time_s ? number(*m.settle_time_s) : "null"},
+      {"settle_tol_rad", number(m.settle_tol_rad)},
+      {"rms_error_late_rad", number(m.rms_error_late_rad)},
+      {"max_error_late_rad", number(m.max_error_late_rad)},
+      {"late_from_s", number(m.late_from_s)},
+      {"peak_torque_nm", number(m.peak_torque_nm)},
+      {"torque_tv_rate_nm_per_s", number(m.torque_tv_rate_nm_per_s)},
       {"bounded", m.bounded ? "true" : "false"},
       {"steps", std::to_string(m.steps)},
-      {"delay_fwd_ms", pct(m.network ? m.network->delay_fwd_ms : m.delay_fwd_ms)},
-      {"delay_bwd_ms", pct(m.network ? m.network->delay_bwd_ms : m.delay_bwd_ms)},
+      {"delay_fwd_ms", pct(m.delay_fwd_ms)},
+      {"delay_bwd_ms", pct(m.delay_bwd_ms)},
+      {"age_fwd_ms", pct(m.age_fwd_ms)},
+      {"age_bwd_ms", pct(m.age_bwd_ms)},
       {"safe_hold_s",
-       "{\"master\": " + num(m.safe_hold_s_master) + ", \"slave\": " + num(m.safe_hold_s_slave) + "}"},
+       "{\"master\": " + number(m.safe_hold_s_master) + ", \"slave\": " + number(m.safe_hold_s_slave) + "}"},
       {"safe_hold_entries", "{\"master\": " + std::to_string(m.safe_hold_entries_master) +
                                 ", \"slave\": " + std::to_string(m.safe_hold_entries_slave) + "}"},
       {"limit_steps", "{\"torque\": " + std::to_string(m.torque_limit_steps) +
                           ", \"velocity\": " + std::to_string(m.velocity_limit_steps) +
                           ", \"position\": " + std::to_string(m.position_limit_steps) + "}"},
-      {"max_torque_step_nm", num(m.max_torque_step_nm)},
+      {"max_torque_step_nm", number(m.max_torque_step_nm)},
   };
   if (m.network) {
     const NetworkMetrics& n = *m.network;
-    pairs.push_back({"delay_est_error_ms", "{\"p50\": " + num(n.delay_est_error_p50_ms) +
-                                               ", \"p99\": " + num(n.delay_est_error_p99_ms) +
+    pairs.push_back({"delay_est_error_ms", "{\"p50\": " + number(n.delay_est_error_p50_ms) +
+                                               ", \"p99\": " + number(n.delay_est_error_p99_ms) +
                                                "}"});
-    pairs.push_back({"loss_fwd", num(n.loss_fwd)});
-    pairs.push_back({"loss_bwd", num(n.loss_bwd)});
-    pairs.push_back({"deadline_miss_ratio", num(n.deadline_miss_ratio)});
+    pairs.push_back({"loss_fwd", number(n.loss_fwd)});
+    pairs.push_back({"loss_bwd", number(n.loss_bwd)});
+    pairs.push_back({"deadline_miss_ratio", number(n.deadline_miss_ratio)});
     pairs.push_back({"samples_rejected", std::to_string(n.samples_rejected)});
   }
   return pairs;
@@ -200,4 +205,4 @@ std::string to_json(const Metrics& m) {
   return out;
 }
 
-}  // namespace teleop::sim
+}  // namespace teleop::metrics

@@ -7,21 +7,19 @@
 #include <string>
 #include <vector>
 
+#include "teleop/core/quantile.hpp"
 #include "teleop/recording/recording.hpp"
 
-namespace teleop::sim {
+namespace teleop::metrics {
 
 struct MetricsSettings {
   double late_from_s = 10.0, settle_tol_rad = 0.02, bound_limit = 1e6, step_s = 0.001;
 };
 
-struct Percentiles {
-  double p50 = 0.0, p99 = 0.0, max = 0.0;
-};
+using teleop::Percentiles;
 
 /// Figures of a networked run (DESIGN.md section 4), from both sides' recordings and counters.
 struct NetworkMetrics {
-  Percentiles delay_fwd_ms, delay_bwd_ms;  ///< ground truth (the shims), per received sample
   double delay_est_error_p50_ms = 0.0, delay_est_error_p99_ms = 0.0;  ///< |estimated - true|
   double loss_fwd = 0.0, loss_bwd = 0.0;
   double deadline_miss_ratio = 0.0;  ///< both sides' steps started more than a period late
@@ -37,7 +35,11 @@ struct Metrics {
   double peak_torque_nm = 0.0, torque_tv_rate_nm_per_s = 0.0;
   bool bounded = true;
   std::size_t steps = 0;
-  Percentiles delay_fwd_ms, delay_bwd_ms;  ///< dT_m and dT_s as applied
+  /// Two delays, never mixed (DESIGN.md section 4), each direction over the control steps: the
+  /// transport delay t_recv - t_send of the sample in use, and its age at use t - t_send (the
+  /// paper's dT(t)). Under the paper channel they coincide.
+  Percentiles delay_fwd_ms, delay_bwd_ms;
+  Percentiles age_fwd_ms, age_bwd_ms;
   std::optional<NetworkMetrics> network;   ///< networked runs only; replaces the delays above
   // The safety layer (issue 5): time in the safe hold and how often it began, per side; steps on
   // which a limit acted (both sides); the largest torque change between two steps (both sides).
@@ -47,7 +49,6 @@ struct Metrics {
   double max_torque_step_nm = 0.0;
 };
 
-Percentiles percentiles(std::vector<double> values);
 
 /// Feeds one step at a time; finish() gives the figures. Definitions (DESIGN.md section 4):
 /// E(t) = max |e| over joints of both sides; rms/max over t >= late_from_s; settle time = earliest
@@ -69,10 +70,11 @@ class MetricsAccumulator {
   double settle_t_ = 0.0;
   std::vector<double> prev_fm_, prev_fs_;
   int prev_mode_m_ = 0, prev_mode_s_ = 0;
+  bool prev_has_m_ = true, prev_has_s_ = true;
   std::size_t hold_m_ = 0, hold_s_ = 0, entries_m_ = 0, entries_s_ = 0;
   std::size_t lim_torque_ = 0, lim_velocity_ = 0, lim_position_ = 0;
   double max_step_ = 0.0;
-  std::vector<double> dtm_, dts_;
+  std::vector<double> dtm_, dts_, age_m_, age_s_;
 };
 
 /// metrics.json text: fixed key order and number format, so the same run gives the same bytes.
@@ -81,4 +83,4 @@ std::string to_json(const Metrics& m);
 /// Key/value text pairs in metrics.json order (for report tables).
 std::vector<std::pair<std::string, std::string>> to_pairs(const Metrics& m);
 
-}  // namespace teleop::sim
+}  // namespace teleop::metrics

@@ -1,0 +1,24 @@
+// A networked run's two recordings as one (DESIGN.md section 10): each side recorded its own
+// half; they are joined on the step time over every step either side recorded. A step one side
+// has no record of (it started later, it was restarted, it ended early) is padded: that side's
+// values are NaN and it is marked absent, so the figures of the other side keep all of its run
+// (a survivor's hold before a rejoin included).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "teleop/metrics/metrics.hpp"
+#include "teleop/recording/recording.hpp"
+
+namespace teleop::metrics {
+
+struct Merged {
+  recording::Contents run;          ///< both sides per step; header and completeness: the master's
+  NetworkMetrics network;           ///< estimate error and deadline misses (loss: not here)
+  std::vector<std::string> notes;   ///< what a user should know (a side missing for a while)
+};
+
+Merged merge_sides(const recording::Contents& master, const recording::Contents& slave);
+
+}  // namespace teleop::metrics

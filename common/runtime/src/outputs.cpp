@@ -1,0 +1,168 @@
+// The end-of-run outputs of one side (see outputs.hpp).
+#include "outputs.hpp"
+
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include "teleop/core/json_writer.hpp"
+#include "teleop/core/quantile.hpp"
+
+namespace teleop::runtime {
+namespace {
+
+namespace fs = std::filesystem;
+using json::Object;
+
+double tv_s(const timeval& t) {
+  return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec);
+}
+
+Object p50_p99(const std::vector<double>& v, bool with_max) {
+  Object o;
+  o.num("p50", quantile(v, 0.5)).num("p99", quantile(v, 0.99));
+  if (with_max) o.num("max", quantile(v, 1.0));
+  return o;
+}
+
+// When this side first saw the peer go, and how long after that its safe hold began (the first
+// hold entry at or after the notice); null when the peer never went while the loop ran.
+std::string peer_gone_json(const SideReport& r) {
+  const transport::PeerGoneNotice& g = r.peer_gone;
+  // A peer that leaves after this side's loop ended (the normal end of a run) is not news.
+  if (g.reason == transport::PeerGone::kNone || g.mono_ns > r.end_mono_ns) return "null";
+  double hold_after_ms = NAN;
+  for (std::size_t i = 0; i < r.holds_seen; ++i) {
+    if (r.hold_began[i] >= g.mono_ns) {
+      hold_after_ms = static_cast<double>(r.hold_began[i] - g.mono_ns) * 1e-6;
+      break;
+    }
+  }
+  // Already holding (e.g. the age watchdog came first): the hold began before the notice.
+  if (!std::isfinite(hold_after_ms) && r.holds_seen > 0 &&
+      r.hold_began[r.holds_seen - 1] < g.mono_ns)
+    hold_after_ms = 0.0;
+  return Object()
+      .str("reason", transport::to_string(g.reason))
+      .num("t_s", static_cast<double>(g.mono_ns - r.start_mono_ns) * 1e-9)
+      .integer("unix_ns", g.unix_ns)
+      .num("hold_after_notice_ms", hold_after_ms)
+      .text();
+}
+
+// Which signal stopped this side, and when (CLOCK_REALTIME); null when it ran to the end.
+std::string stopped_json(const SideOptions& o) {
+  const int sig = o.stop_signal ? o.stop_signal->load() : 0;
+  if (!o.stop->load() || sig == 0) return "null";
+  return Object()
+      .str("signal", sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "other")
+      .integer("unix_ns", o.stop_unix_ns ? o.stop_unix_ns->load() : 0)
+      .text();
+}
+
+}  // namespace
+
+long resident_kb() {
+  std::ifstream statm("/proc/self/statm");
+  long pages = 0, resident = 0;
+  statm >> pages >> resident;
+  return resident * (sysconf(_SC_PAGESIZE) / 1024);
+}
+
+PacketCounts write_packets_in(const std::string& dir, const RunFigures& fig, double h) {
+  // The state writer's datagrams: the writer with the most of them (the session topic has a few).
+  std::map<std::uint32_t, std::size_t> per_writer;
+  for (const netem::GroundTruth& g : fig.truth) ++per_writer[g.writer_entity];
+  std::uint32_t state_writer = 0;
+  std::size_t most = 0;
+  for (const auto& [entity, count] : per_writer) {
+    if (count > most) {
+      most = count;
+      state_writer = entity;
+    }
+  }
+  std::vector<netem::TraceRow> trace;
+  PacketCounts n;
+  for (const netem::GroundTruth& g : fig.truth) {
+    if (g.duplicate || g.writer_entity != state_writer || g.writer_sn == 0) continue;
+    const bool drop = g.drop != netem::DropReason::kNone;
+    (drop ? n.dropped : n.delivered)++;
+    trace.push_back({static_cast<double>(g.writer_sn - 1) * h,
+                     drop ? 0.0 : static_cast<double>(g.due_ns - g.arrival_ns) * 1e-9, drop});
+  }
+  std::sort(trace.begin(), trace.end(), [](const netem::TraceRow& a, const netem::TraceRow& b) {
+    return a.t_send_s < b.t_send_s;
+  });
+  if (!trace.empty()) netem::save_trace((fs::path(dir) / "packets_in.csv").string(), trace);
+  return n;
+}
+
+std::string side_json(const SideReport& r) {
+  const SideOptions& o = *r.options;
+  const RunFigures& f = *r.figures;
+  const transport::EndpointCounters& c = r.endpoint;
+  const control::SafetyCounters& sf = r.safety_counters;
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  Object rejected;
+  for (int k = 1; k < transport::kRejectKinds; ++k)
+    rejected.uinteger(transport::to_string(static_cast<transport::Reject>(k)),
+                      c.rejected[static_cast<std::size_t>(k)]);
+  Object side(/*multiline=*/true);
+  side.str("side", to_string(o.side))
+      .integer("steps", r.steps_run)
+      .uinteger("deadline_misses", r.deadline_misses)
+      .num("deadline_miss_ratio",
+           static_cast<double>(r.deadline_misses) / static_cast<double>(r.steps_run))
+      .object("loop_lateness_us", p50_p99(f.lateness_us, true))
+      .object("delay_in_ms", p50_p99(f.true_ms, true))
+      .object("delay_est_ms", p50_p99(f.est_ms, false))
+      .object("delay_est_error_ms", p50_p99(f.est_err_ms, false))
+      .num("loss_in", r.packets.loss())
+      .uinteger("samples_received", c.received)
+      .integer("first_step", r.first_step)
+      .uinteger("controller_seq_violations", r.controller_seq_violations)
+      .object("safety", Object()
+                            .num("watchdog_age_s", r.safety.watchdog_age_s)
+                            .uinteger("hold_entries", sf.hold_entries)
+                            .num("hold_s", static_cast<double>(sf.hold_steps) * r.step_s)
+                            .uinteger("resumes", sf.resumes)
+                            .uinteger("torque_limit_steps", sf.torque_limit_steps)
+                            .uinteger("velocity_limit_steps", sf.velocity_limit_steps)
+                            .uinteger("position_limit_steps", sf.position_limit_steps)
+                            .uinteger("dds_deadline_missed", c.deadline_missed)
+                            .uinteger("dds_liveliness_lost", c.liveliness_lost))
+      .raw("peer_gone", peer_gone_json(r))
+      .raw("stopped", stopped_json(o))
+      .uinteger("foreign_sessions", c.foreign_sessions)
+      .uinteger("peer_adoptions", c.peer_adoptions)
+      .uinteger("samples_rejected", c.rejected_total())
+      .object("rejected", rejected)
+      .str("clock_mode", o.clock_mode == transport::ClockMode::kEstimate ? "estimate"
+                                                                          : "assume_synchronized")
+      .num("clock_offset_est_ms", static_cast<double>(r.clock.offset_ns) * 1e-6)
+      .num("clock_offset_bound_ms", static_cast<double>(r.clock.asymmetry_bound_ns) * 1e-6)
+      .num("clock_round_trip_ms", static_cast<double>(r.clock.round_trip_ns) * 1e-6)
+      .num("injected_clock_offset_ms", static_cast<double>(o.inject_clock_offset_ns) * 1e-6)
+      .object("shim", Object()
+                          .uinteger("datagrams", r.shim.user_datagrams)
+                          .uinteger("dropped", r.shim.dropped)
+                          .uinteger("duplicated", r.shim.duplicated)
+                          .uinteger("released_late", r.shim.released_late)
+                          .uinteger("queue_high_water", r.shim.queue_high_water))
+      .num("cpu_user_s", tv_s(ru.ru_utime))
+      .num("cpu_system_s", tv_s(ru.ru_stime))
+      .object("resident_kb", Object()
+                                 .integer("start", r.rss_start_kb)
+                                 .integer("end", resident_kb())
+                                 .integer("max", ru.ru_maxrss))
+      .uinteger("log_dropped", r.log_dropped);
+  return side.text();
+}
+
+}  // namespace teleop::runtime

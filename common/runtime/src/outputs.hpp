@@ -1,0 +1,56 @@
+// What one side writes beside its recording at the end of a run (DESIGN.md section 10):
+// packets_in.csv (the incoming packets' fates, replayable in teleop-sim packet mode), metrics.json
+// (this side's figures) and side.json (counters, the safety layer, the peer's departure, clock,
+// shim, resources).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "recorder.hpp"
+#include "teleop/control/supervisor.hpp"
+#include "teleop/runtime/side.hpp"
+#include "teleop/transport/endpoint.hpp"
+
+namespace teleop::runtime {
+
+/// The incoming state packets' fates (delivered, dropped).
+struct PacketCounts {
+  std::uint64_t delivered = 0, dropped = 0;
+  double loss() const noexcept {
+    return delivered + dropped ? static_cast<double>(dropped) / static_cast<double>(delivered + dropped)
+                               : 0.0;
+  }
+};
+
+/// Writes `dir`/packets_in.csv in the netem trace format from the shim's ground truth: the state
+/// writer's datagrams (RTPS sequence number n carries step n - 1, sent at t = (n - 1) h).
+PacketCounts write_packets_in(const std::string& dir, const RunFigures& fig, double step_s);
+
+/// Everything side.json reports.
+struct SideReport {
+  const SideOptions* options = nullptr;
+  std::int64_t steps_run = 0, first_step = 0;
+  std::uint64_t deadline_misses = 0, log_dropped = 0, controller_seq_violations = 0;
+  const RunFigures* figures = nullptr;
+  PacketCounts packets;
+  control::SafetyParams safety;
+  control::SafetyCounters safety_counters;
+  double step_s = 0.001;
+  transport::EndpointCounters endpoint;
+  transport::ClockSyncEstimate clock;
+  netem::ShimStats shim;
+  transport::PeerGoneNotice peer_gone;
+  std::int64_t start_mono_ns = 0, end_mono_ns = 0;
+  const std::int64_t* hold_began = nullptr;  ///< CLOCK_MONOTONIC of the first holds
+  std::size_t holds_seen = 0;
+  long rss_start_kb = 0;
+};
+
+/// side.json text.
+std::string side_json(const SideReport& r);
+
+/// Resident memory of this process [kB].
+long resident_kb();
+
+}  // namespace teleop::runtime

@@ -1,0 +1,168 @@
+// The handshake of one side (see session.hpp).
+#include "session.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+
+#include "teleop/core/time.hpp"
+#include "teleop/core/version.hpp"
+
+namespace teleop::runtime {
+
+transport::EndpointOptions endpoint_options(const SideOptions& o, int dof) {
+  const config::Scenario& sc = o.scenario;
+  // The incoming direction's link: the master receives the backward one (dT_s), the slave the
+  // forward one (dT_m).
+  const config::DirectionConfig& in_dir =
+      o.side == Side::kMaster ? sc.network.backward : sc.network.forward;
+  transport::EndpointOptions eo;
+  eo.domain = o.domain;
+  eo.side = o.side;
+  eo.peers = o.peers;
+  eo.interfaces = o.interfaces;
+  eo.shim.link = in_dir.link;
+  eo.shim.scope = in_dir.all_traffic ? netem::Scope::kAll : netem::Scope::kUserData;
+  eo.limits.dof = static_cast<std::uint32_t>(dof);
+  eo.clock.mode = o.clock_mode;
+  eo.inject_clock_offset_ns = o.inject_clock_offset_ns;
+  eo.security = o.security;
+  const control::SafetyParams safety = config::safety_for(sc, o.side);
+  if (safety.enabled) {
+    eo.deadline_in_s = safety.watchdog_age_s;
+    eo.deadline_out_s = config::safety_for(sc, other(o.side)).watchdog_age_s;
+  }
+  return eo;
+}
+
+transport::SessionDigest session_digest(const SideOptions& o, int dof) {
+  transport::SessionDigest mine;
+  mine.side = to_string(o.side);
+  mine.dof = static_cast<std::uint32_t>(dof);
+  mine.controller = config::to_string(o.scenario.controller);
+  mine.scenario_hash = transport::hash_text(o.scenario.text);
+  mine.scenario_name = o.scenario.name;
+  mine.software_version = kVersion;
+  return mine;
+}
+
+namespace {
+
+SessionPlan leave(int code) {
+  SessionPlan p;
+  p.exit_code = code;
+  return p;
+}
+
+}  // namespace
+
+SessionPlan establish_session(transport::Endpoint& ep, transport::SessionDigest& mine,
+                              const SideOptions& o) {
+  const bool master = o.side == Side::kMaster;
+  const char* name = to_string(o.side);
+  const char* other_name = to_string(other(o.side));
+  const config::Scenario& sc = o.scenario;
+  const double h = sc.simulation.step_s;
+  const std::int64_t steps = std::llround(sc.simulation.duration_s / h);
+  const std::int64_t period_ns = std::llround(h * 1e9);
+  const auto timeout = std::chrono::milliseconds(static_cast<long>(o.wait_timeout_s * 1000));
+
+  if (!o.quiet)
+    std::fprintf(stderr, "%s: waiting for the %s (up to %.0f s)\n", name, other_name,
+                 o.wait_timeout_s);
+  std::optional<transport::SessionDigest> peer = ep.wait_for_peer(timeout, *o.stop);
+  if (o.stop->load()) return leave(130);
+  if (!peer) {
+    std::fprintf(stderr,
+                 "%s: the %s did not appear within %.0f s (domain %d, peers %s); is it running and "
+                 "reachable?\n",
+                 name, other_name, o.wait_timeout_s, o.domain,
+                 o.peers.empty() ? "multicast" : o.peers.front().c_str());
+    return leave(1);
+  }
+  if (peer->dof != mine.dof || peer->controller != mine.controller ||
+      peer->scenario_hash != mine.scenario_hash) {
+    std::fprintf(
+        stderr,
+        "%s: refusing the %s: it runs dof %u, controller %s, scenario '%s' (hash %016llx); "
+        "this side runs dof %u, controller %s, scenario '%s' (hash %016llx)\n",
+        name, peer->side.c_str(), peer->dof, peer->controller.c_str(), peer->scenario_name.c_str(),
+        static_cast<unsigned long long>(peer->scenario_hash), mine.dof, mine.controller.c_str(),
+        mine.scenario_name.c_str(), static_cast<unsigned long long>(mine.scenario_hash));
+    ep.flush_session(std::chrono::seconds(3));  // let the other side see why
+    return leave(2);
+  }
+  // From here on only this participant's state writer is heard (DESIGN.md section 6).
+  ep.pin_peer(*peer);
+  if (!ep.wait_matched(timeout, *o.stop)) {
+    if (o.stop->load()) return leave(130);
+    std::fprintf(stderr,
+                 "%s: the %s's session was seen but its state topic never matched (%.0f s)\n", name,
+                 peer->side.c_str(), o.wait_timeout_s);
+    return leave(1);
+  }
+  // The common start. A fresh pair: the slave says it is ready (-1), the master proposes a
+  // CLOCK_REALTIME instant, the slave adopts it, and both publish it. A side that restarts finds
+  // the survivor's start and rejoins the running session at the current step (in the safe hold
+  // until the survivor's samples are fresh).
+  SessionPlan plan;
+  if (peer->start_unix_ns > 0) {
+    plan.start_rt = peer->start_unix_ns;
+  } else if (master) {
+    // Only once the slave is ready: a slow start on its side (DDS-Security's handshake) would
+    // otherwise make it join late.
+    if (!ep.wait_for_peer_start(-1, timeout, *o.stop)) {
+      if (o.stop->load()) return leave(130);
+      std::fprintf(stderr, "%s: the slave matched but never said it was ready (%.0f s)\n", name,
+                   o.wait_timeout_s);
+      return leave(1);
+    }
+    plan.start_rt = ep.clock().now_ns() + static_cast<std::int64_t>(o.start_delay_s * 1e9);
+  } else {
+    mine.start_unix_ns = -1;
+    ep.update_session(mine);
+    peer = ep.wait_for_peer(timeout, *o.stop, /*with_start=*/true);
+    if (!peer) {
+      if (o.stop->load()) return leave(130);
+      std::fprintf(stderr, "%s: the master matched but never proposed a start time (%.0f s)\n",
+                   name, o.wait_timeout_s);
+      return leave(1);
+    }
+    plan.start_rt = peer->start_unix_ns;
+  }
+  plan.peer = *peer;
+  mine.start_unix_ns = plan.start_rt;
+  ep.update_session(mine);
+  plan.start_mono = mono_ns() + (plan.start_rt - ep.clock().now_ns());
+  ep.set_session_clock(plan.start_mono, period_ns);
+  // Joining late: the first step far enough ahead to set up the threads and lock the memory
+  // (0.5 s).
+  const std::int64_t now0 = mono_ns();
+  plan.k_first = now0 < plan.start_mono
+                     ? 0
+                     : std::min<std::int64_t>(
+                           (now0 + 500'000'000 - plan.start_mono + period_ns - 1) / period_ns,
+                           steps);
+  if (plan.k_first >= steps) {
+    std::fprintf(stderr, "%s: the %s's session (started %.1f s ago) is already over\n", name,
+                 peer->side.c_str(), static_cast<double>(mono_ns() - plan.start_mono) * 1e-9);
+    return leave(1);
+  }
+  // t = 0 of the incoming link's model is the common start, as in teleop-sim (steady_clock is
+  // CLOCK_MONOTONIC on Linux).
+  ep.shim().set_epoch(
+      std::chrono::steady_clock::time_point(std::chrono::nanoseconds(plan.start_mono)));
+  if (!o.quiet && plan.rejoin())
+    std::fprintf(stderr, "%s: rejoining the %s's running session at t = %.3f s of %.1f s\n", name,
+                 peer->side.c_str(), static_cast<double>(plan.k_first) * h,
+                 sc.simulation.duration_s);
+  else if (!o.quiet)
+    std::fprintf(stderr, "%s: matched the %s; running %.1f s from t0 in %.2f s\n", name,
+                 peer->side.c_str(), sc.simulation.duration_s,
+                 static_cast<double>(plan.start_rt - ep.clock().now_ns()) * 1e-9);
+  return plan;
+}
+
+}  // namespace teleop::runtime
