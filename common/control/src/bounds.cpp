@@ -63,38 +63,16 @@ double proof_psi8(const AftcParams& p, const ProofConstants& pc) noexcept {
 
 // ----------------------------------------------------------------------------- surface
 
-double surface_r1(const AftcParams& p) noexcept {
-  // eq. (23)
-  return (2.0 - p.k1) * std::pow(p.b1 * std::pow(p.delta, p.p1 - 1.0 / p.k1) +
-                                     p.b2 * std::pow(p.delta, p.p2 - 1.0 / p.k1),
-                                 p.k1);
-}
-
-double surface_r2(const AftcParams& p) noexcept {
-  // eq. (23)
-  return (p.k1 - 1.0) * std::pow(p.b1 * std::pow(p.delta, p.p1 - 2.0 / p.k1) +
-                                     p.b2 * std::pow(p.delta, p.p2 - 2.0 / p.k1),
-                                 p.k1);
-}
-
 double s_wzw(double e, const AftcParams& p) noexcept {
-  // eq. (23); branch on |e| >= delta only (spec A5), exact sgn.
-  if (std::abs(e) >= p.delta) {
-    const double u = p.b1 * sig(e, p.p1) + p.b2 * sig(e, p.p2);
-    return sig(u, p.k1);
-  }
-  return surface_r1(p) * e + surface_r2(p) * sig(e, 2.0);
+  double s, psi;
+  surface(e, p, surface_r1(p), surface_r2(p), s, psi);  // eq. (23), control/surface.hpp
+  return s;
 }
 
 double psi_wzw(double e, const AftcParams& p) noexcept {
-  // eq. (28), read with |e| (spec A8).
-  const double ae = std::abs(e);
-  if (ae >= p.delta) {
-    const double u = p.b1 * sig(e, p.p1) + p.b2 * sig(e, p.p2);
-    return p.k1 * std::pow(std::abs(u), p.k1 - 1.0) *
-           (p.b1 * p.p1 * std::pow(ae, p.p1 - 1.0) + p.b2 * p.p2 * std::pow(ae, p.p2 - 1.0));
-  }
-  return surface_r1(p) + 2.0 * surface_r2(p) * ae;
+  double s, psi;
+  surface(e, p, surface_r1(p), surface_r2(p), s, psi);  // eq. (28)
+  return psi;
 }
 
 // ----------------------------------------------------------------------------- 2F1

@@ -4,6 +4,7 @@
 #include "teleop/control/chebyshev.hpp"
 #include "teleop/control/controller_io.hpp"
 #include "teleop/control/params.hpp"
+#include "teleop/control/surface.hpp"
 #include "teleop/core/math.hpp"
 #include "teleop/dynamics/planar_arm.hpp"
 
@@ -32,12 +33,9 @@ class Aftc {
     p_ = params;
     nominal_ = dynamics::PlanarArm<N>(nominal);
     h_ = step_s;
-    const double d = p_.delta, k = p_.k1;
     // eq. (23): constants of the quadratic branch inside |e| < delta.
-    r1_ = (2.0 - k) *
-          std::pow(p_.b1 * std::pow(d, p_.p1 - 1.0 / k) + p_.b2 * std::pow(d, p_.p2 - 1.0 / k), k);
-    r2_ = (k - 1.0) *
-          std::pow(p_.b1 * std::pow(d, p_.p1 - 2.0 / k) + p_.b2 * std::pow(d, p_.p2 - 2.0 / k), k);
+    r1_ = surface_r1(p_);
+    r2_ = surface_r2(p_);
     const int dim = p_.cheb_order * 3 * N + 1;
     basis_.setZero(dim);
     weights_.setZero(dim, N);
@@ -50,19 +48,7 @@ class Aftc {
   void update(const ControllerInput<N>& in, ControllerOutput<N>& out) noexcept {
     out.e = in.q - in.q_remote;     // eq. (4)*-(5)*
     out.de = in.dq - in.dq_remote;  // transmitted-velocity e-dot (spec 4.1)
-    for (int l = 0; l < N; ++l) {
-      const double e = out.e(l), ae = std::abs(e);
-      if (ae >= p_.delta) {  // eq. (23)/(28), branch on |e| >= delta only (spec A5)
-        const double u = p_.b1 * sig(e, p_.p1) + p_.b2 * sig(e, p_.p2);
-        out.s_wzw(l) = sig(u, p_.k1);
-        out.psi(l) =
-            p_.k1 * std::pow(std::abs(u), p_.k1 - 1.0) *
-            (p_.b1 * p_.p1 * std::pow(ae, p_.p1 - 1.0) + p_.b2 * p_.p2 * std::pow(ae, p_.p2 - 1.0));
-      } else {
-        out.s_wzw(l) = r1_ * e + r2_ * sig(e, 2.0);
-        out.psi(l) = r1_ + 2.0 * r2_ * ae;
-      }
-    }
+    for (int l = 0; l < N; ++l) surface(out.e(l), p_, r1_, r2_, out.s_wzw(l), out.psi(l));  // (23), (28)
     out.S = out.de + p_.a1 * out.e + p_.a2 * out.s_wzw;  // eq. (22)
 
     X_ << in.q, in.dq, in.ddq;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "teleop/control/params.hpp"
+#include "teleop/control/surface.hpp"
 #include "teleop/core/math.hpp"
 #include "teleop/core/validation.hpp"
 
@@ -43,11 +44,7 @@ double proof_psi8(const AftcParams& p, const ProofConstants& pc) noexcept;
 // noexcept); they recompute r1, r2 at each call, so they are meant as a reference, not a hot path.
 // ---------------------------------------------------------------------------------------------
 
-/// r1 = (2 - k1) (b1 δ^(p1 - 1/k1) + b2 δ^(p2 - 1/k1))^k1, eq. (23).
-double surface_r1(const AftcParams& p) noexcept;
-
-/// r2 = (k1 - 1) (b1 δ^(p1 - 2/k1) + b2 δ^(p2 - 2/k1))^k1, eq. (23).
-double surface_r2(const AftcParams& p) noexcept;
+// surface_r1(), surface_r2(): control/surface.hpp, shared with the AFTC.
 
 /// S_wzw(e) of eq. (23) for one joint error e [rad]. Branches on |e| >= δ only (the S = 0 branch
 /// is ignored, spec 5.1 / A5) and uses the exact sgn: sig(b1 sig(e)^p1 + b2 sig(e)^p2)^k1 for
