@@ -11,4 +11,4 @@ target_link_libraries(teleop-report PRIVATE teleop::report teleop::sim teleop::r
                                             CLI11::CLI11 teleop::warnings)
 
 add_executable(teleop-compare teleop_compare.cpp)
-target_link_libraries(teleop-compare PRIVATE CLI11::CLI11 teleop::warnings)
+target_link_libraries(teleop-compare PRIVATE teleop::core CLI11::CLI11 teleop::warnings)

@@ -1,6 +1,8 @@
 // teleop-compare: how far one run's errors are from another's (a networked run against its
 // offline replay): max and RMS of the e_m, e_s differences, row by row of trajectory.csv.
 #include <CLI/CLI.hpp>
+
+#include "teleop/core/csv.hpp"
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -17,20 +19,8 @@ struct Table {
 };
 
 Table read_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
-  Table t;
-  std::string line, cell;
-  std::getline(in, line);
-  std::stringstream h(line);
-  while (std::getline(h, cell, ',')) t.header.push_back(cell);
-  while (std::getline(in, line)) {
-    std::vector<double> row;
-    std::stringstream r(line);
-    while (std::getline(r, cell, ',')) row.push_back(std::strtod(cell.c_str(), nullptr));
-    t.rows.push_back(std::move(row));
-  }
-  return t;
+  const teleop::csv::Table c = teleop::csv::read(path);
+  return {c.header, c.rows};
 }
 
 }  // namespace

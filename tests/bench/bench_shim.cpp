@@ -10,16 +10,14 @@
 #include <vector>
 
 #include "dds_pair.hpp"
+#include "teleop/core/quantile.hpp"
 
 namespace {
 
 using namespace teleop;
 
-double pct(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
-}
+// The tests' rank rule (core/quantile.hpp), so a p99 here is the tests' p99.
+double pct(const std::vector<double>& v, double q) { return teleop::quantile(v, q); }
 
 struct Run {
   std::vector<double> lateness_us, one_way_us;

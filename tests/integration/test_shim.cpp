@@ -10,6 +10,7 @@
 #include <map>
 
 #include "dds_pair.hpp"
+#include "teleop/core/quantile.hpp"
 
 namespace teleop::netem {
 namespace {
@@ -26,13 +27,7 @@ std::string topic_name(const char* name) {
   return std::string("shim_") + name + "_" + std::to_string(getpid());
 }
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const size_t idx =
-      std::min(v.size() - 1, static_cast<size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1);
-  return v[idx];
-}
+double percentile(const std::vector<double>& v, double q) { return teleop::quantile(v, q); }
 
 struct RunResult {
   std::vector<Received> received;

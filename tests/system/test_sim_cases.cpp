@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "teleop/core/csv.hpp"
 #include "teleop/core/json.hpp"
 
 namespace {
@@ -49,20 +50,14 @@ Json simulate(const std::string& scenario, const std::string& controller, const 
 
 // trajectory.csv of a run: per row, t and the columns whose names start with `prefix`.
 std::vector<std::vector<double>> csv_columns(const std::string& name, const std::string& prefix) {
-  std::ifstream in(kOut / name / "trajectory.csv");
-  std::string line, cell;
-  std::getline(in, line);
-  std::vector<int> cols;
-  std::stringstream h(line);
-  for (int c = 0; std::getline(h, cell, ','); ++c)
-    if (cell.rfind(prefix, 0) == 0) cols.push_back(c);
+  const teleop::csv::Table t = teleop::csv::read((kOut / name / "trajectory.csv").string());
+  std::vector<std::size_t> cols;
+  for (std::size_t c = 0; c < t.header.size(); ++c)
+    if (t.header[c].rfind(prefix, 0) == 0) cols.push_back(c);
   std::vector<std::vector<double>> rows;
-  while (std::getline(in, line)) {
-    std::vector<double> v;
-    std::stringstream row(line);
-    while (std::getline(row, cell, ',')) v.push_back(std::strtod(cell.c_str(), nullptr));
+  for (const std::vector<double>& v : t.rows) {
     std::vector<double> picked{v[0]};
-    for (int c : cols) picked.push_back(v[static_cast<std::size_t>(c)]);
+    for (std::size_t c : cols) picked.push_back(v[c]);
     rows.push_back(std::move(picked));
   }
   return rows;
@@ -176,7 +171,8 @@ TEST(TrajectoryCsv, HeaderAndRowSpacing) {
   std::getline(in, r1);
   EXPECT_EQ(header,
             "t,qm_1,qm_2,qs_1,qs_2,dqm_1,dqm_2,dqs_1,dqs_2,em_1,em_2,es_1,es_2,Sm_1,Sm_2,Ss_1,Ss_2,"
-            "Fm_1,Fm_2,Fs_1,Fs_2,Fh_1,Fh_2,Fe_1,Fe_2,dTm,dTs,dem_1,dem_2,des_1,des_2,mode_m,mode_s");
+            "Fm_1,Fm_2,Fs_1,Fs_2,Fh_1,Fh_2,Fe_1,Fe_2,dTm,dTs,dem_1,dem_2,des_1,des_2,mode_m,mode_s,"
+            "dTm_transport,dTs_transport");
   EXPECT_EQ(r0.substr(0, 9), "0.000000,");
   EXPECT_EQ(r1.substr(0, 9), "0.010000,");
   int rows = 2;
@@ -358,29 +354,18 @@ TEST(BadInput, TraceWithDropRowsUnderThePaperChannelExitsTwo) {
   r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + scenario.string() + " --out " +
           dir.string() + " -q");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const std::string csv = slurp(dir / "trajectory.csv");
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 301);
+  const teleop::csv::Table csv = teleop::csv::read((dir / "trajectory.csv").string());
+  EXPECT_EQ(csv.rows.size(), 300u);
   // The ages at use are finite throughout; the transport delays are NaN ("no sample yet") only
   // before the first sample arrives, finite after.
-  std::istringstream lines(csv);
-  std::string line;
-  std::getline(lines, line);
-  std::vector<std::string> header;
-  for (std::istringstream h(line); std::getline(h, line, ',');) header.push_back(line);
-  const auto col = [&](const std::string& name) {
-    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
-  };
-  const std::size_t age = col("dTm"), transport = col("dTm_transport");
-  ASSERT_LT(transport, header.size());
+  const std::size_t age = csv.column("dTm"), transport = csv.column("dTm_transport");
   bool arrived = false;
-  std::size_t rows = 0;
-  for (std::string row; std::getline(lines, row); ++rows) {
-    std::vector<std::string> cells;
-    for (std::istringstream r(row); std::getline(r, line, ',');) cells.push_back(line);
-    ASSERT_EQ(cells.size(), header.size()) << row;
-    EXPECT_NE(cells[age], "nan") << row;
-    if (cells[transport] != "nan") arrived = true;
-    if (arrived) EXPECT_NE(cells[transport], "nan") << row;
+  for (const std::vector<double>& row : csv.rows) {
+    EXPECT_FALSE(std::isnan(row[age])) << "t = " << row[0];
+    arrived = arrived || !std::isnan(row[transport]);
+    if (arrived) {
+      EXPECT_FALSE(std::isnan(row[transport])) << "t = " << row[0];
+    }
   }
   EXPECT_TRUE(arrived);
 }

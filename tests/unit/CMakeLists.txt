@@ -14,6 +14,9 @@ function(teleop_add_gtest name)
     PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT})
 endfunction()
 
+teleop_add_gtest(test_core LABEL unit
+  SOURCES core/test_core.cpp
+  LIBS teleop::core Threads::Threads)
 teleop_add_gtest(test_dynamics LABEL unit
   SOURCES dynamics/test_planar_arm.cpp dynamics/test_plant.cpp
   LIBS teleop::dynamics)
@@ -22,9 +25,8 @@ teleop_add_gtest(test_control LABEL unit
           control/test_supervisor.cpp
   LIBS teleop::control Boost::headers)
 teleop_add_gtest(test_no_alloc LABEL unit
-  SOURCES control/test_no_alloc.cpp control/test_side_loop_no_alloc.cpp
-  LIBS teleop::control teleop::dynamics teleop::sim teleop::netem_models teleop::runtime
-       teleop::alloc_counter)
+  SOURCES control/test_no_alloc.cpp
+  LIBS teleop::control teleop::dynamics teleop::sim teleop::netem_models teleop::alloc_counter)
 teleop_add_gtest(test_netem_models LABEL unit
   SOURCES netem/test_delay_model.cpp
   LIBS teleop::netem_models)
@@ -32,8 +34,14 @@ teleop_add_gtest(test_config LABEL unit
   SOURCES config/test_scenario.cpp config/test_fuzz_loaders.cpp
   LIBS teleop::config)
 teleop_add_gtest(test_sim LABEL unit
-  SOURCES sim/test_metrics.cpp sim/test_recording.cpp sim/test_channel.cpp sim/test_wiring.cpp
+  SOURCES sim/test_channel.cpp sim/test_wiring.cpp
   LIBS teleop::sim teleop::recording)
+teleop_add_gtest(test_metrics LABEL unit
+  SOURCES metrics/test_metrics.cpp metrics/test_merge.cpp
+  LIBS teleop::metrics)
+teleop_add_gtest(test_recording LABEL unit
+  SOURCES recording/test_recording.cpp
+  LIBS teleop::recording)
 teleop_add_gtest(test_report LABEL unit
   SOURCES report/test_report.cpp
   LIBS teleop::report)
@@ -50,3 +58,6 @@ teleop_add_gtest(test_rtps_inspect LABEL unit
 teleop_add_gtest(test_clock_sync LABEL unit
   SOURCES transport/test_clock_sync.cpp transport/test_sample.cpp
   LIBS teleop::transport teleop::alloc_counter)
+teleop_add_gtest(test_runtime_no_alloc LABEL unit
+  SOURCES runtime/test_control_tick_no_alloc.cpp
+  LIBS teleop::runtime teleop::alloc_counter)

@@ -1,6 +1,8 @@
 // Settling-time bounds of the AFTC: eqs. (23), (28), (48), (52), (53) and the exact 2F1 reference.
 #include "teleop/control/bounds.hpp"
 
+#include "teleop/core/json_writer.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -322,30 +324,10 @@ class JsonWriter {
   }
 
  private:
-  static std::string format_number(double v) {
-    if (!std::isfinite(v)) return "null";  // JSON has no inf/nan
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.9g", v);
-    return buf;
-  }
+  // One number format and one escaping for every JSON file of the project (core/json_writer.hpp).
+  static std::string format_number(double v) { return json::number(v); }
 
-  void append_string(const std::string& s) {
-    out_ += '"';
-    for (char ch : s) {
-      const unsigned char c = static_cast<unsigned char>(ch);
-      if (ch == '"' || ch == '\\') {
-        out_ += '\\';
-        out_ += ch;
-      } else if (c < 0x20) {
-        char buf[8];
-        std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
-        out_ += buf;
-      } else {
-        out_ += ch;
-      }
-    }
-    out_ += '"';
-  }
+  void append_string(const std::string& s) { out_ += json::quoted(s); }
 
   void newline() {
     out_ += '\n';

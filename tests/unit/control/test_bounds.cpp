@@ -481,9 +481,10 @@ TEST(BoundsReport, JsonHasRequiredKeysInFixedOrder) {
     ASSERT_NE(found, std::string::npos) << k << " missing or out of order in\n" << json;
     pos = found;
   }
-  EXPECT_NE(json.find("\"chi3\": 2.36067977,"), std::string::npos) << json;
+  // %.10g, the one number format of every JSON file (core/json_writer.hpp).
+  EXPECT_NE(json.find("\"chi3\": 2.360679775,"), std::string::npos) << json;
   EXPECT_NE(json.find("\"literal48+corrected52\": 69.2577191"), std::string::npos) << json;
-  EXPECT_NE(json.find("\"inf\": 9.37535456"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"inf\": 9.375354556"), std::string::npos) << json;
   EXPECT_NE(json.find("\"problems\": []"), std::string::npos) << json;
   EXPECT_EQ(json.front(), '{');
   EXPECT_EQ(json.substr(json.size() - 2), "}\n");

@@ -1,0 +1,70 @@
+// A networked run's two recordings merged on the step time: a side restarted (missing for a
+// while) is padded, not cut, so the survivor's hold before the rejoin stays in the figures.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "teleop/metrics/merge.hpp"
+
+namespace teleop::metrics {
+namespace {
+
+recording::Contents side(bool master, long k0, long k1, int mode_from, int mode_to) {
+  recording::Contents c;
+  c.header.step_s = 1.0;
+  c.header.dof = 1;
+  c.complete = true;
+  for (long k = k0; k <= k1; ++k) {
+    recording::StepRecord r;
+    r.resize(1);
+    r.t = static_cast<double>(k);
+    (master ? r.em : r.es)[0] = master ? 0.1 : 0.2;
+    (master ? r.fm : r.fs)[0] = 1.0;
+    (master ? r.mode_m : r.mode_s) = (k >= mode_from && k <= mode_to) ? 1 : 0;
+    (master ? r.dts_transport : r.dtm_transport) = 0.3;
+    r.remote_seq = k;
+    c.steps.push_back(r);
+  }
+  return c;
+}
+
+TEST(Merge, APaddedSideKeepsTheSurvivorsWholeRun) {
+  // The master ran 0..9 and held 4..6; the slave was killed at 3 and rejoined at 7.
+  recording::Contents m = side(true, 0, 9, 4, 6);
+  recording::Contents s = side(false, 0, 3, -1, -1);
+  const recording::Contents s2 = side(false, 7, 9, -1, -1);
+  s.steps.insert(s.steps.end(), s2.steps.begin(), s2.steps.end());
+  const Merged merged = merge_sides(m, s);
+  ASSERT_EQ(merged.run.steps.size(), 10u);
+  for (int k = 0; k < 10; ++k) {
+    const recording::StepRecord& r = merged.run.steps[static_cast<std::size_t>(k)];
+    EXPECT_EQ(r.t, k);
+    EXPECT_TRUE(r.has_master);
+    EXPECT_EQ(r.has_slave, k <= 3 || k >= 7) << k;
+    if (!r.has_slave) {
+      EXPECT_TRUE(std::isnan(r.es[0])) << k;
+    }
+  }
+  ASSERT_EQ(merged.notes.size(), 1u);
+  EXPECT_NE(merged.notes[0].find("the slave has no record for 3 of the 10 steps"),
+            std::string::npos)
+      << merged.notes[0];
+  MetricsAccumulator acc("aftc", {0.0, 0.02, 1e6, 1.0});
+  for (const recording::StepRecord& r : merged.run.steps) acc.add(r);
+  const Metrics f = acc.finish();
+  EXPECT_DOUBLE_EQ(f.safe_hold_s_master, 3.0) << "the hold while the slave was away";
+  EXPECT_TRUE(f.bounded);
+  EXPECT_DOUBLE_EQ(f.delay_fwd_ms.p50, 300.0);
+}
+
+TEST(Merge, SidesThatStartApartAreJoinedOnTheStepTime) {
+  const Merged merged = merge_sides(side(true, 2, 5, -1, -1), side(false, 0, 3, -1, -1));
+  ASSERT_EQ(merged.run.steps.size(), 6u);
+  EXPECT_FALSE(merged.run.steps[0].has_master);
+  EXPECT_TRUE(merged.run.steps[2].has_master && merged.run.steps[2].has_slave);
+  EXPECT_FALSE(merged.run.steps[5].has_slave);
+  EXPECT_EQ(merged.notes.size(), 2u);
+}
+
+}  // namespace
+}  // namespace teleop::metrics
