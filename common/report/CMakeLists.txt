@@ -2,4 +2,4 @@
 add_library(teleop_report src/report.cpp)
 add_library(teleop::report ALIAS teleop_report)
 target_include_directories(teleop_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(teleop_report PRIVATE teleop::warnings)
+target_link_libraries(teleop_report PRIVATE teleop::core teleop::warnings)

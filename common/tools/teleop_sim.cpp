@@ -19,9 +19,13 @@ extern "C" void on_signal(int) { g_stop.store(true); }
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "teleop-sim: runs master and slave (plant + AFTC or FTC) in one process with the paper's\n"
-      "jittering-delay channel, faster than real time. Writes recording.pb, trajectory.csv and\n"
-      "metrics.json into --out. Same scenario and seed give byte-identical outputs."};
+      "teleop-sim: runs master and slave (plant + AFTC or FTC) in one process, faster than real\n"
+      "time, over the scenario's network channel (network.channel): PAPER, the paper's jittering\n"
+      "delays read at the receiver (t - dT(t), interpolated), or PACKET, each sample its own\n"
+      "delay, loss and duplication as on the wire, the newest kept (and the per-packet fates\n"
+      "written to packets_forward.csv / packets_backward.csv, replayable with trace_file).\n"
+      "Writes recording.pb, trajectory.csv and metrics.json into --out. Same scenario and seed\n"
+      "give byte-identical outputs."};
   std::string scenario_path, controller_text, out_dir;
   std::uint64_t seed = 0;
   bool quiet = false;

@@ -64,7 +64,7 @@ netem::ShimOptions options(const netem::DelayModelConfig& d) {
 
 int main(int argc, char** argv) {
   const std::uint64_t n = argc > 1 ? std::strtoull(argv[1], nullptr, 10) : 10000;
-  const int base_domain = static_cast<int>(getpid() % 150) + 20;
+  const int base_domain = testing::domain_id(0, 8);
 
   // 1. Lateness under the paper's jitter shifted to a mean of about 1 s (~1000 in flight).
   netem::DelayModelConfig jitter = netem::DelayModelConfig::paper_forward();

@@ -24,6 +24,7 @@
 #include "teleop/core/time.hpp"
 #include "teleop/core/version.hpp"
 #include "mutate.hpp"
+#include "dds_env.hpp"
 #include "teleopPubSubTypes.h"
 
 namespace teleop::transport {
@@ -117,16 +118,15 @@ class Participant {
 
 constexpr std::uint64_t kHash = 42;
 
+// A fresh domain per test (one test process per test under CTest; all of them in one run).
 int next_domain() {
   static int k = 0;
-  return static_cast<int>(getpid() % 40) * 5 + 20 + (k++ % 5);
+  return testing::domain_id(k++, 8);
 }
 
 // The slave's endpoint on a fresh domain (no delay in its shim).
 EndpointOptions slave_options(int domain) {
-  eprosima::fastrtps::LibrarySettingsAttributes lib;
-  lib.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
-  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(lib);
+  testing::disable_intraprocess();
   EndpointOptions o;
   o.domain = domain;
   o.side = Side::kSlave;

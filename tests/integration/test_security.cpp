@@ -13,6 +13,7 @@
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <gtest/gtest.h>
 #include "teleop/core/time.hpp"
+#include "dds_env.hpp"
 #include "teleop/core/version.hpp"
 #include <linux/if_packet.h>
 #include <net/ethernet.h>
@@ -61,7 +62,7 @@ using namespace std::chrono_literals;
 std::int64_t now_ns() { return teleop::realtime_ns(); }
 
 // Domains of this process (parallel test processes get other ones).
-int pair_domain() { return 160 + static_cast<int>(getpid() % 30); }
+int pair_domain() { return teleop::testing::domain_id(0, 2); }
 int wire_domain() { return pair_domain() + 40; }
 
 // ---------------------------------------------------------------------------------------------
@@ -181,12 +182,7 @@ rtps::TransportInterface* TapDescriptor::create_transport() const {
   return new TapTransport(*this);
 }
 
-void disable_intraprocess() {
-  // Participants in one process: without this Fast DDS hands samples over in memory.
-  eprosima::fastrtps::LibrarySettingsAttributes lib;
-  lib.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
-  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(lib);
-}
+using teleop::testing::disable_intraprocess;
 
 /// UDPv4 on loopback only, initial peer 127.0.0.1, an explicit participant id (the endpoints
 /// probe ids 0-3 of the domain).

@@ -21,7 +21,7 @@ using testing::Received;
 constexpr std::uint64_t kSamples = 3000;  // 3 s at 1 kHz
 constexpr auto kPeriod = std::chrono::milliseconds(1);
 
-int domain_for(int test) { return static_cast<int>((getpid() * 7 + test) % 200) + 10; }
+int domain_for(int test) { return teleop::testing::domain_id(test, 12); }
 
 std::string topic_name(const char* name) {
   return std::string("shim_") + name + "_" + std::to_string(getpid());

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "teleop/core/time.hpp"
+#include "dds_env.hpp"
 #include "teleop/netem/shim.hpp"
 #include "teleopPubSubTypes.h"
 
@@ -53,9 +54,7 @@ class DdsPair {
     rlistener_.self = this;
     // Two participants in one process: without this Fast DDS hands samples over in memory and no
     // transport (hence no shim) sees them.
-    eprosima::fastrtps::LibrarySettingsAttributes lib;
-    lib.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
-    eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(lib);
+    disable_intraprocess();
     auto* factory = dds::DomainParticipantFactory::get_instance();
     sender_ = factory->create_participant(domain, qos(nullptr, 0));
     receiver_ = factory->create_participant(domain, qos(shim, 1));

@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "test_env.hpp"
 #include "teleop/core/json.hpp"
 #include "teleop/recording/recording.hpp"
 
@@ -37,8 +38,7 @@ CommandResult run(const std::string& script) {
   return teleop::testing::run_command("timeout 170 bash " + file.string() + " 2>&1");
 }
 
-// DDS domain ids go up to 232: at most 69 * 3 + 10 + 4 = 221 here.
-int domain(int k) { return static_cast<int>(getpid() % 70) * 3 + 10 + k; }
+int domain(int k) { return teleop::testing::domain_id(k, 5); }
 
 std::string side_cmd(const char* side, const std::string& scenario, int dom, const fs::path& out,
                      double duration) {
@@ -66,12 +66,7 @@ std::string wait_for_text(const fs::path& log, const std::string& text) {
 Json read_json(const fs::path& p) { return teleop::json::read_json_file(p.string()); }
 
 // An empty output directory for one test.
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = kOut / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path fresh_dir(const std::string& name) { return teleop::testing::fresh_dir("faults", name); }
 
 std::vector<double>& torque(StepRecord& r, bool master) { return master ? r.fm : r.fs; }
 int mode(const StepRecord& r, bool master) { return master ? r.mode_m : r.mode_s; }

@@ -17,6 +17,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "test_env.hpp"
 #include "teleop/core/json.hpp"
 #include "teleop/recording/recording.hpp"
 
@@ -30,8 +31,7 @@ const fs::path kOut = fs::path(TELEOP_BINARY_DIR) / "test-out" / "hostile";
 const std::string kCase1 = TELEOP_SOURCE_DIR "/deploy/scenarios/case1_free_motion.pbtxt";
 constexpr double kDuration = 15.0;  // s; the late window is t >= 10 s
 
-// DDS domain ids go up to 232: at most 59 * 3 + 40 + 2 = 219 here.
-int domain(int k) { return static_cast<int>(getpid() % 60) * 3 + 40 + k; }
+int domain(int k) { return teleop::testing::domain_id(k, 3); }
 
 CommandResult run_script(const std::string& name, const std::string& script) {
   fs::create_directories(kOut);
@@ -65,9 +65,7 @@ struct PairRun {
 
 // A Case 1 pair; `during` runs once the master's status line shows t >= 3 s.
 PairRun run_pair(const std::string& name, int dom, const std::string& during) {
-  const fs::path dir = kOut / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = teleop::testing::fresh_dir("hostile", name);
   const std::string script = side_cmd("slave", dom, dir / "slave") + " 2> " +
                              (dir / "slave.log").string() + " & s=$!\n" +
                              side_cmd("master", dom, dir / "master") + " 2> " +
@@ -224,9 +222,7 @@ void peer_exit(const char* victim, const char* signal, int dom) {
   const bool victim_master = std::string(victim) == "master";
   const char* survivor = victim_master ? "slave" : "master";
   const std::string name = std::string("exit-") + victim + "-" + signal;
-  const fs::path dir = kOut / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = teleop::testing::fresh_dir("hostile", name);
   const fs::path vlog = dir / (std::string(victim) + ".log");
   const std::string script =
       side_cmd(survivor, dom, dir / survivor) + " 2> " + (dir / survivor).string() +

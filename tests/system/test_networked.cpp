@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "test_env.hpp"
 #include "teleop/core/json.hpp"
 
 namespace {
@@ -27,14 +28,12 @@ CommandResult run(const std::string& cmd) {
   return teleop::testing::run_command("timeout 150 bash -c '" + cmd + "' 2>&1");
 }
 
-int domain(int k) { return static_cast<int>(getpid() % 90) * 2 + 20 + k; }
+int domain(int k) { return teleop::testing::domain_id(k, 8); }
 
 // Runs both sides (slave in the background) and returns their combined output.
 CommandResult run_pair(const std::string& name, int dom, const std::string& master_args,
                        const std::string& slave_args, const std::string& scenario = kCase1) {
-  const fs::path dir = kOut / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = teleop::testing::fresh_dir("networked", name);
   const std::string common = " --scenario " + scenario + " --domain " + std::to_string(dom) +
                              " --peer 127.0.0.1 --interface 127.0.0.1 --quiet --wait-timeout 30";
   const std::string cmd = std::string(TELEOP_SLAVE_BIN) + common + " --out " +

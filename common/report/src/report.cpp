@@ -1,6 +1,8 @@
 // Reads runs' trajectory.csv by header name, writes a gnuplot script, runs it, writes report.md.
 #include "teleop/report/report.hpp"
 
+#include "teleop/core/json.hpp"
+
 #include <fcntl.h>
 #include <sys/types.h>
 #include <sys/wait.h>
@@ -181,8 +183,8 @@ Trajectory load_trajectory(const RunInput& run, const fs::path& out_dir) {
                              std::to_string(tr.dof) + " DOF found from qm_1..qm_n)");
   }
 
-  // Optional columns whose ranges the figures need: the safety layer's modes.
-  for (const char* name : {"mode_m", "mode_s"}) {
+  // Optional columns whose ranges the figures need: the safety layer's modes, the transport delays.
+  for (const char* name : {"mode_m", "mode_s", "dTm_transport", "dTs_transport"}) {
     if (tr.index.count(name) != 0) required.push_back(name);
   }
   std::vector<std::size_t> used;
@@ -361,12 +363,20 @@ Figure one_row_figure(const std::vector<RunInput>& runs, std::string file, std::
   return fig;
 }
 
-Figure delays_figure(const std::vector<RunInput>& runs) {
-  return one_row_figure(
-      runs, "delays.png", "Communication delays dT_m (forward), dT_s (backward)", "delay [s]",
-      "delays",
-      {{"dTm", "dT_m forward (master to slave)", "lw 1.5 lc rgb '#0072B2'"},
-       {"dTs", "dT_s backward (slave to master)", "lw 1.5 lc rgb '#D55E00'"}});
+// The two delays of the sample in use, never under one name: its age at use (t - t_send, the
+// paper's dT(t), solid) and its transport delay (t_recv - t_send, thin dashed; optional columns,
+// drawn when every run has them). Under the paper channel they coincide.
+Figure delays_figure(const std::vector<RunInput>& runs, bool with_transport) {
+  std::vector<Curve> curves = {
+      {"dTm", "dT_m forward, age at use", "lw 1.5 lc rgb '#0072B2'"},
+      {"dTs", "dT_s backward, age at use", "lw 1.5 lc rgb '#D55E00'"}};
+  if (with_transport) {
+    curves.push_back({"dTm_transport", "forward, transport delay", "lw 1 dt 2 lc rgb '#56B4E9'"});
+    curves.push_back({"dTs_transport", "backward, transport delay", "lw 1 dt 2 lc rgb '#E69F00'"});
+  }
+  return one_row_figure(runs, "delays.png",
+                        "Delays: age at use (solid), transport (dashed)",
+                        "delay [s]", "delays", curves);
 }
 
 // The safety layer's mode per side, for runs where it ever left plain control.
@@ -616,6 +626,48 @@ void run_gnuplot(const fs::path& dir, const std::string& script) {
 
 // ---- report.md ----------------------------------------------------------------------------
 
+// A metric's JSON text for people: numbers to 4 significant digits (metrics.json keeps them
+// all), strings without their quotes, null as n/a, an object as "key value, ...".
+std::string human(const std::string& json_text) {
+  auto fmt = [](const json::Json& j) -> std::string {
+    switch (j.type) {
+      case json::Json::Type::kNumber: {
+        // Whole numbers and anything from 1000 up as integers; the rest to 4 significant digits.
+        char b[32];
+        const double v = j.number;
+        if (std::abs(v) >= 1000.0 || (v == std::floor(v) && std::abs(v) < 1e15))
+          std::snprintf(b, sizeof b, "%.0f", v);
+        else
+          std::snprintf(b, sizeof b, "%.4g", v);
+        return b;
+      }
+      case json::Json::Type::kString:
+        return j.str;
+      case json::Json::Type::kBool:
+        return j.b ? "true" : "false";
+      case json::Json::Type::kNull:
+        return "n/a";
+      default:
+        return "";
+    }
+  };
+  try {
+    const json::Json j = json::JsonParser(json_text).parse();
+    if (j.type != json::Json::Type::kObject) return fmt(j);
+    std::string out;
+    auto add = [&](const std::string& k, const json::Json& v) {
+      out += (out.empty() ? "" : ", ") + k + " " + fmt(v);
+    };
+    for (const char* k : {"p50", "p99", "max"})  // percentiles in their natural order
+      if (j.has(k)) add(k, j[k]);
+    for (const auto& [k, v] : j.object)
+      if (k != "p50" && k != "p99" && k != "max") add(k, v);
+    return out;
+  } catch (const std::exception&) {
+    return json_text;  // not JSON: shown as given
+  }
+}
+
 // A Markdown table cell: one line, '|' escaped.
 std::string md_cell(const std::string& s) {
   std::string out;
@@ -656,7 +708,8 @@ std::string report_text(const std::vector<RunInput>& runs, const std::vector<Tra
       for (const RunInput& run : runs) {
         const auto it = std::find_if(run.metrics.begin(), run.metrics.end(),
                                      [&key](const auto& kv) { return kv.first == key; });
-        md << " " << (it == run.metrics.end() ? std::string("-") : md_cell(it->second)) << " |";
+        md << " " << (it == run.metrics.end() ? std::string("-") : md_cell(human(it->second)))
+           << " |";
       }
       md << "\n";
     }
@@ -719,7 +772,11 @@ ReportResult write_report(const std::vector<RunInput>& runs, const std::string& 
                                  "dq", "rad/s"));
   figs.push_back(torques_figure(runs, trs));
   figs.push_back(tracking_figure(runs, trs));
-  figs.push_back(delays_figure(runs));
+  bool all_have_transport = true;
+  for (const Trajectory& tr : trs)
+    all_have_transport = all_have_transport && tr.index.count("dTm_transport") != 0 &&
+                         tr.index.count("dTs_transport") != 0;
+  figs.push_back(delays_figure(runs, all_have_transport));
   bool all_have_mode = true, any_hold = false;
   for (const Trajectory& tr : trs) {
     all_have_mode = all_have_mode && tr.index.count("mode_m") != 0 && tr.index.count("mode_s") != 0;
