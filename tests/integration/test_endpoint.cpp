@@ -251,11 +251,14 @@ TEST(Endpoint, OnlyThePinnedPeersWriterIsHeard) {
   EXPECT_EQ(count(ep, Reject::kOldSeq), 0u);
   EXPECT_EQ(ep.counters().accepted, 2u);
   // A foreign digest (another hash, start -1, another start) changes nothing.
-  intruder.announce(kHash ^ 1, 0);
-  intruder.announce(kHash, -1);
-  intruder.announce(kHash, now_ns() + 1'000'000'000);
-  for (int i = 0; i < 400 && ep.counters().foreign_sessions < 3; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  // One at a time: the endpoint's session reader keeps the newest two (KEEP_LAST 2), so a burst
+  // could replace one before its listener ran.
+  const std::int64_t starts[] = {0, -1, now_ns() + 1'000'000'000};
+  for (std::uint64_t k = 0; k < 3; ++k) {
+    intruder.announce(k == 0 ? kHash ^ 1 : kHash, starts[k]);
+    for (int i = 0; i < 400 && ep.counters().foreign_sessions < k + 1; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   EXPECT_EQ(ep.counters().foreign_sessions, 3u);
   EXPECT_TRUE(send(ep, master, plausible(102)));
   EXPECT_FALSE(ep.peer_lost());

@@ -14,39 +14,6 @@ using recording::StepRecord;
 
 void nan_fill(std::vector<double>& v) { std::fill(v.begin(), v.end(), NAN); }
 
-// The master's half of a step: its own state and torques and its incoming direction (backward).
-void take_master(StepRecord& r, const StepRecord& m) {
-  r.qm = m.qm;
-  r.dqm = m.dqm;
-  r.em = m.em;
-  r.dem = m.dem;
-  r.sm = m.sm;
-  r.fm = m.fm;
-  r.fh = m.fh;
-  r.dts = m.dts;
-  r.dts_transport = m.dts_transport;
-  r.wm_norm = m.wm_norm;
-  r.mode_m = m.mode_m;
-  r.limits_m = m.limits_m;
-  r.has_master = true;
-}
-
-void take_slave(StepRecord& r, const StepRecord& s) {
-  r.qs = s.qs;
-  r.dqs = s.dqs;
-  r.es = s.es;
-  r.des = s.des;
-  r.ss = s.ss;
-  r.fs = s.fs;
-  r.fe = s.fe;
-  r.dtm = s.dtm;
-  r.dtm_transport = s.dtm_transport;
-  r.ws_norm = s.ws_norm;
-  r.mode_s = s.mode_s;
-  r.limits_s = s.limits_s;
-  r.has_slave = true;
-}
-
 }  // namespace
 
 Merged merge_sides(const recording::Contents& master, const recording::Contents& slave) {
@@ -87,7 +54,7 @@ Merged merge_sides(const recording::Contents& master, const recording::Contents&
       const long long k = k_of(s);
       if (k < k0 || k > k1) continue;
       StepRecord& r = out.run.steps[static_cast<std::size_t>(k - k0)];
-      (is_master ? take_master : take_slave)(r, s);
+      recording::copy_side(recording::side_fields(is_master), s, r);
       if (is_master) {  // the networked-only fields of the merged record: the master's
         r.dt_est_s = s.dt_est_s;
         r.dt_true_s = s.dt_true_s;

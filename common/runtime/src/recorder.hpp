@@ -91,21 +91,15 @@ class Recorder {
 
   void record(const StepLog& l, recording::StepRecord& rec) {
     rec.t = l.t;
-    std::vector<double>& q = master_ ? rec.qm : rec.qs;
-    std::vector<double>& dq = master_ ? rec.dqm : rec.dqs;
-    std::vector<double>& e = master_ ? rec.em : rec.es;
-    std::vector<double>& de = master_ ? rec.dem : rec.des;
-    std::vector<double>& S = master_ ? rec.sm : rec.ss;
-    std::vector<double>& F = master_ ? rec.fm : rec.fs;
-    std::vector<double>& ext = master_ ? rec.fh : rec.fe;
+    const recording::SideFields& f = recording::side_fields(master_);
     for (int j = 0; j < N; ++j) {
-      q[j] = l.q[j];
-      dq[j] = l.dq[j];
-      e[j] = l.e[j];
-      de[j] = l.de[j];
-      S[j] = l.S[j];
-      F[j] = l.F[j];
-      ext[j] = l.ext[j];
+      (rec.*f.q)[j] = l.q[j];
+      (rec.*f.dq)[j] = l.dq[j];
+      (rec.*f.e)[j] = l.e[j];
+      (rec.*f.de)[j] = l.de[j];
+      (rec.*f.S)[j] = l.S[j];
+      (rec.*f.F)[j] = l.F[j];
+      (rec.*f.ext)[j] = l.ext[j];
     }
     // The incoming direction's sample in use: its true transport delay (the shim's ground truth)
     // and the estimate; its age at use, t - t_send (the paper's dT(t)), true and estimated.
@@ -114,16 +108,16 @@ class Recorder {
     if (l.have_remote && sn_key_[slot] == l.remote_writer_sn) dt_true = sn_delay_[slot];
     const double dt_est = l.have_remote ? static_cast<double>(l.delay_est_ns) * 1e-9 : NAN;
     const double age_true = l.have_remote ? l.held_s + dt_true : NAN;
-    (master_ ? rec.dts : rec.dtm) = age_true;
-    (master_ ? rec.dts_transport : rec.dtm_transport) = dt_true;
+    rec.*f.age_in = age_true;
+    rec.*f.transport_in = dt_true;
     rec.dt_est_s = dt_est;
     rec.dt_true_s = dt_true;
     rec.offset_est_s = static_cast<double>(l.offset_est_ns) * 1e-9;
     rec.lateness_s = static_cast<double>(l.lateness_ns) * 1e-9;
     rec.remote_seq = l.have_remote ? static_cast<std::int64_t>(l.remote_seq) : -1;
-    (master_ ? rec.wm_norm : rec.ws_norm) = l.w_norm;
-    (master_ ? rec.mode_m : rec.mode_s) = static_cast<int>(l.mode);
-    (master_ ? rec.limits_m : rec.limits_s) = l.limit_flags;
+    rec.*f.w_norm = l.w_norm;
+    rec.*f.mode = static_cast<int>(l.mode);
+    rec.*f.limits = l.limit_flags;
     writer_.write(rec);
     metrics_.add(rec);
     fig_.lateness_us.push_back(static_cast<double>(l.lateness_ns) * 1e-3);

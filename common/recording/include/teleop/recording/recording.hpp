@@ -44,6 +44,38 @@ struct StepRecord {
   void resize(int dof);
 };
 
+/// One side's fields of a StepRecord (its own state, torques, errors, its incoming direction's
+/// delays, its safety layer), so that code written once serves either side.
+struct SideFields {
+  std::vector<double> StepRecord::*q, StepRecord::*dq, StepRecord::*e, StepRecord::*de,
+      StepRecord::*S, StepRecord::*F, StepRecord::*ext;
+  double StepRecord::*age_in;        ///< the incoming direction's age at use (dts for the master)
+  double StepRecord::*transport_in;  ///< its transport delay
+  double StepRecord::*w_norm;
+  int StepRecord::*mode, StepRecord::*limits;
+  bool StepRecord::*present;
+};
+inline constexpr SideFields kMasterFields{
+    &StepRecord::qm, &StepRecord::dqm, &StepRecord::em, &StepRecord::dem, &StepRecord::sm,
+    &StepRecord::fm, &StepRecord::fh, &StepRecord::dts, &StepRecord::dts_transport,
+    &StepRecord::wm_norm, &StepRecord::mode_m, &StepRecord::limits_m, &StepRecord::has_master};
+inline constexpr SideFields kSlaveFields{
+    &StepRecord::qs, &StepRecord::dqs, &StepRecord::es, &StepRecord::des, &StepRecord::ss,
+    &StepRecord::fs, &StepRecord::fe, &StepRecord::dtm, &StepRecord::dtm_transport,
+    &StepRecord::ws_norm, &StepRecord::mode_s, &StepRecord::limits_s, &StepRecord::has_slave};
+inline const SideFields& side_fields(bool master) { return master ? kMasterFields : kSlaveFields; }
+
+/// Copies one side's fields from `from` into `to` (and marks that side present).
+inline void copy_side(const SideFields& f, const StepRecord& from, StepRecord& to) {
+  for (std::vector<double> StepRecord::*v : {f.q, f.dq, f.e, f.de, f.S, f.F, f.ext}) to.*v = from.*v;
+  to.*f.age_in = from.*f.age_in;
+  to.*f.transport_in = from.*f.transport_in;
+  to.*f.w_norm = from.*f.w_norm;
+  to.*f.mode = from.*f.mode;
+  to.*f.limits = from.*f.limits;
+  to.*f.present = true;
+}
+
 /// Writes a recording. Not for the real-time thread (it serializes and does file I/O).
 class Writer {
  public:
