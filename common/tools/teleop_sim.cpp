@@ -32,6 +32,12 @@ int main(int argc, char** argv) {
   app.add_option("--scenario", scenario_path, "scenario file (Protobuf text format)")->required();
   app.add_option("--controller", controller_text, "aftc or ftc (default: the scenario's)")
       ->check(CLI::IsMember({"aftc", "ftc"}));
+  std::string network_path;
+  app.add_option("--network", network_path,
+                 "replace the scenario's network block with FILE's: Protobuf text holding one\n"
+                 "`network { ... }` block as in a scenario file (a relative trace_file is\n"
+                 "resolved against FILE's directory); its problems are reported with FILE's path")
+      ->type_name("FILE");
   auto* seed_opt = app.add_option("--seed", seed, "network noise seed (forward N, backward N+1)");
   app.add_option("--out", out_dir, "output directory (default out/sim/<scenario>-<controller>)");
   app.add_flag("-q,--quiet", quiet, "no progress or summary on stderr");
@@ -43,7 +49,7 @@ int main(int argc, char** argv) {
   }
 
   try {
-    teleop::config::Scenario sc = teleop::config::load_scenario(scenario_path);
+    teleop::config::Scenario sc = teleop::config::load_scenario(scenario_path, network_path);
     if (!controller_text.empty()) teleop::config::parse_controller(controller_text, sc.controller);
     if (out_dir.empty()) {
       const std::string stem = std::filesystem::path(scenario_path).stem().string();

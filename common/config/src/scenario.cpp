@@ -284,16 +284,50 @@ bool parse_controller(const std::string& text, ControllerKind& kind) noexcept {
   return true;
 }
 
-Scenario parse_scenario(const std::string& text, const std::string& source) {
+namespace {
+
+// Parses Protobuf text into `s`; on a syntax error throws every problem, named by `source`, and
+// `hint` as a last line when there is one.
+void parse_text(const std::string& text, const std::string& source, pb::Scenario& s,
+                const char* hint = nullptr) {
   Problems pr;
-  pb::Scenario s;
   Collector collector(pr);
   gp::TextFormat::Parser parser;
   parser.RecordErrorsTo(&collector);
   if (!parser.ParseFromString(text, &s)) {
     if (pr.empty()) pr.add("syntax", "", "the file is not valid Protobuf text format");
+    if (hint) pr.add("syntax", "", hint);
     pr.throw_if_any(source);
   }
+}
+
+// Replaces s's network block with the override file's; throws (naming the file) when the file is
+// not exactly one network block.
+void apply_network_override(const NetworkOverride& ov, pb::Scenario& s) {
+  pb::Scenario o;
+  parse_text(ov.text, ov.source, o,
+             "a network override file holds one network { ... } block, written as in a scenario");
+  Problems pr;
+  std::vector<const gp::FieldDescriptor*> fields;
+  o.GetReflection()->ListFields(o, &fields);
+  for (const gp::FieldDescriptor* f : fields) {
+    if (f->name() != "network") {
+      pr.add(f->name(), "", "only a network { ... } block may appear in a network override file");
+    }
+  }
+  if (!o.has_network()) {
+    pr.add("network", "", "missing: a network override file holds one network { ... } block");
+  }
+  pr.throw_if_any(ov.source);
+  *s.mutable_network() = o.network();
+}
+
+Scenario parse_impl(const std::string& text, const std::string& source,
+                    const NetworkOverride* ov) {
+  Problems pr;
+  pb::Scenario s;
+  parse_text(text, source, s);
+  if (ov) apply_network_override(*ov, s);
 
   Scenario out;
   out.source_path = source;
@@ -360,15 +394,19 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
         s.environment().torque(k), out.dof, pr, "environment.torque[" + std::to_string(k) + "]"));
   }
 
+  // The network block's problems are the override file's when there is one.
+  Problems override_pr;
+  Problems& npr = ov ? override_pr : pr;
   const pb::Network& net = s.network();
   const double h = sim.step_s();
-  const std::string base_dir = std::filesystem::path(source).parent_path().string();
+  const std::string base_dir =
+      std::filesystem::path(ov ? ov->source : source).parent_path().string();
   out.network.forward =
       to_direction(net.forward(), net.has_forward(), netem::DelayModelConfig::paper_forward(), h, 1,
-                   base_dir, "network.forward", pr);
+                   base_dir, "network.forward", npr);
   out.network.backward =
       to_direction(net.backward(), net.has_backward(), netem::DelayModelConfig::paper_backward(), h,
-                   2, base_dir, "network.backward", pr);
+                   2, base_dir, "network.backward", npr);
   out.network.shared_noise = net.shared_noise();
   if (net.shared_noise()) {
     out.network.backward.link.delay.seed = out.network.forward.link.delay.seed;
@@ -379,9 +417,9 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
                                   std::pair{&out.network.backward, "network.backward"}}) {
     Problems lp;
     dir->link.validate(lp);
-    pr.merge(lp, name);
+    npr.merge(lp, name);
   }
-  check_channel(out.network, pr);
+  check_channel(out.network, npr);
 
   const pb::Metrics& m = s.metrics();
   out.metrics = {m.late_from_s(), m.settle_tol_rad(), m.bound_limit()};
@@ -414,8 +452,27 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     out.security.dir = (base / out.security.dir).lexically_normal().string();
   }
 
+  if (ov && !(pr.empty() && override_pr.empty())) {
+    // Two files: each line names its own.
+    std::vector<Problem> all;
+    for (const auto& [list, file] : {std::pair{&pr, &source}, std::pair{&override_pr, &ov->source}}) {
+      for (const Problem& p : list->list()) all.push_back({*file + ": " + p.path, p.value, p.allowed});
+    }
+    throw ConfigError("", std::move(all));
+  }
   pr.throw_if_any(source);
   return out;
+}
+
+}  // namespace
+
+Scenario parse_scenario(const std::string& text, const std::string& source) {
+  return parse_impl(text, source, nullptr);
+}
+
+Scenario parse_scenario(const std::string& text, const std::string& source,
+                        const NetworkOverride& network) {
+  return parse_impl(text, source, &network);
 }
 
 void check_channel(const NetworkConfig& network, Problems& problems) {
@@ -455,12 +512,28 @@ control::SafetyParams safety_for(const Scenario& sc, Side side) {
   return p;
 }
 
-Scenario load_scenario(const std::string& path) {
+namespace {
+std::string read_file(const std::string& path, const char* what) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot open the scenario file");
+  if (!in) throw ConfigError(path + ": cannot open the " + what);
   std::ostringstream text;
   text << in.rdbuf();
-  return parse_scenario(text.str(), path);
+  return text.str();
+}
+}  // namespace
+
+Scenario load_scenario(const std::string& path) {
+  return parse_scenario(read_file(path, "scenario file"), path);
+}
+
+NetworkOverride load_network_override(const std::string& path) {
+  return {read_file(path, "network override file"), path};
+}
+
+Scenario load_scenario(const std::string& path, const std::string& network_path) {
+  if (network_path.empty()) return load_scenario(path);
+  const std::string text = read_file(path, "scenario file");
+  return parse_scenario(text, path, load_network_override(network_path));
 }
 
 }  // namespace teleop::config

@@ -42,6 +42,13 @@ int side_main(int argc, char** argv, transport::Side side) {
   app.add_option("--scenario", scenario_path, "scenario file (Protobuf text format)")->required();
   app.add_option("--controller", controller, "aftc or ftc (default: the scenario's)")
       ->check(CLI::IsMember({"aftc", "ftc"}));
+  std::string network_path;
+  app.add_option("--network", network_path,
+                 "replace the scenario's network block with FILE's: Protobuf text holding one\n"
+                 "`network { ... }` block as in a scenario file (a relative trace_file is\n"
+                 "resolved against FILE's directory). It is part of the scenario hash, so the " +
+                     other + "\nmust be given the same block")
+      ->type_name("FILE");
   app.add_option("--out", out_dir, "output directory (default out/" + name + ")");
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232));
   app.add_option("--peer", o.peers,
@@ -79,7 +86,7 @@ int side_main(int argc, char** argv, transport::Side side) {
     }
   }
   try {
-    o.scenario = config::load_scenario(scenario_path);
+    o.scenario = config::load_scenario(scenario_path, network_path);
     if (!controller.empty()) config::parse_controller(controller, o.scenario.controller);
     if (duration > 0) o.scenario.simulation.duration_s = duration;
   } catch (const ConfigError& e) {

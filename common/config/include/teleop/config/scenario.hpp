@@ -155,4 +155,27 @@ Scenario load_scenario(const std::string& path);
 /// Same, from text; `source` names it in error lines.
 Scenario parse_scenario(const std::string& text, const std::string& source);
 
+/// A replacement for a scenario's `network` block (the `--network FILE` option): Protobuf text
+/// holding one `network { ... }` block, written as in a scenario file, and nothing else.
+struct NetworkOverride {
+  std::string text;
+  /// The file's path: names it in error lines; a relative `trace_file` resolves against its
+  /// directory.
+  std::string source;
+};
+
+/// Reads a network override file. Throws ConfigError when it cannot be opened.
+NetworkOverride load_network_override(const std::string& path);
+
+/// load_scenario with the scenario's network block replaced by the override's before validation:
+/// problems in the network block are reported with the override's path, the others with the
+/// scenario's, all at once. Scenario::text (the canonical text that recordings hold and the
+/// session digest hashes) carries the override's block, so two sides given different overrides
+/// refuse each other. An empty `network_path` is plain load_scenario.
+Scenario load_scenario(const std::string& path, const std::string& network_path);
+
+/// Same, from text.
+Scenario parse_scenario(const std::string& text, const std::string& source,
+                        const NetworkOverride& network);
+
 }  // namespace teleop::config
