@@ -4,37 +4,40 @@
 # per-packet delays in teleop-sim packet mode, compared with the networked trajectory.
 set -euo pipefail
 build=${1:-build}
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+source "$here/lib/pair.sh"  # pair_start, pair_wait; stops both sides on Ctrl-C, TERM or an error
 scenario=${SCENARIO:-deploy/scenarios/case1_free_motion.pbtxt}
 out=out/demo
-domain=$(( ($$ % 100) + 100 ))   # a domain of its own: other runs on this host do not interfere
+domain=$(pair_domain 100 199)  # a domain of its own: other runs on this host do not interfere
 
-rm -rf "$out"
+rm -rf "$out"  # before either side starts: nothing writes here yet
 mkdir -p "$out/run"
 echo "demo: slave and master on 127.0.0.1, DDS domain $domain, scenario $scenario"
-"$build/slave/teleop-slave" --scenario "$scenario" --domain "$domain" --peer 127.0.0.1 \
-  --interface 127.0.0.1 --out "$out/run/slave" 2> "$out/run/slave.log" &
-slave=$!
-trap 'kill $slave 2>/dev/null || true' EXIT
-"$build/master/teleop-master" --scenario "$scenario" --domain "$domain" --peer 127.0.0.1 \
-  --interface 127.0.0.1 --out "$out/run/master"
-wait $slave
-trap - EXIT
+common=(--scenario "$scenario" --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1)
+pair_start slave "$out/run/slave.log" "$build/slave/teleop-slave" "${common[@]}" --out "$out/run/slave"
+pair_start master - "$build/master/teleop-master" "${common[@]}" --out "$out/run/master"
+rc=0
+pair_wait || rc=$?
+if [ "$rc" != 0 ]; then
+  echo "demo: FAILED: master exit ${PAIR_RC[master]}, slave exit ${PAIR_RC[slave]} (slave log: $out/run/slave.log)" >&2
+  tail -n 5 "$out/run/slave.log" >&2 || true
+  exit "$rc"
+fi
 tail -n 1 "$out/run/slave.log"
 
 # The replay: the same scenario in teleop-sim's packet mode, each direction replaying the delays
-# and drops the shims recorded (slave: forward, master: backward).
-awk -v fwd="$PWD/$out/run/slave/packets_in.csv" -v bwd="$PWD/$out/run/master/packets_in.csv" '
-  /^network \{/ { skip = 1; next }
-  skip && /^\}/ { skip = 0; next }
-  !skip { print }
-  END {
-    print "network {"
-    print "  channel: PACKET"
-    print "  forward { trace_file: \"" fwd "\" reorder: INDEPENDENT }"
-    print "  backward { trace_file: \"" bwd "\" reorder: INDEPENDENT }"
-    print "}"
-  }' "$scenario" > "$out/replay.pbtxt"
-"$build/common/tools/teleop-sim" --scenario "$out/replay.pbtxt" --out "$out/replay-run" -q
+# and drops the shims recorded (slave: forward, master: backward); the trace paths are relative
+# to the override file's directory.
+cat > "$out/replay-network.pbtxt" <<'NET'
+# deploy/demo.sh: the networked run's recorded per-packet delays and drops, replayed.
+network {
+  channel: PACKET
+  forward { trace_file: "run/slave/packets_in.csv" reorder: INDEPENDENT }
+  backward { trace_file: "run/master/packets_in.csv" reorder: INDEPENDENT }
+}
+NET
+"$build/common/tools/teleop-sim" --scenario "$scenario" --network "$out/replay-network.pbtxt" \
+  --out "$out/replay-run" -q
 
 "$build/common/tools/teleop-report" "$out/run" "$out/replay-run" --out "$out" \
   --label networked --label replay \
