@@ -47,114 +47,114 @@ pair_domain() {  # LO HI
 
 # A child that has exited but is not reaped yet still answers kill -0: look at its state.
 _pair_alive() {
-  local st
-  st=$(sed 's/.*) //' "/proc/$1/stat" 2>/dev/null | cut -d' ' -f1) || return 1
-  [ -n "$st" ] && [ "$st" != Z ]
+  local _p_st
+  _p_st=$(sed 's/.*) //' "/proc/$1/stat" 2>/dev/null | cut -d' ' -f1) || return 1
+  [ -n "$_p_st" ] && [ "$_p_st" != Z ]
 }
 
 # The sides started and not reaped yet.
 _pair_running() {
-  local side
-  for side in master slave; do
-    if [ -n "${PAIR_PID[$side]:-}" ] && [ -z "${PAIR_RC[$side]:-}" ]; then echo "$side"; fi
+  local _p_side
+  for _p_side in master slave; do
+    if [ -n "${PAIR_PID[$_p_side]:-}" ] && [ -z "${PAIR_RC[$_p_side]:-}" ]; then echo "$_p_side"; fi
   done
 }
 
 pair_start() {  # SIDE LOG CMD [ARG...]
-  local side=$1 log=$2
+  local _p_side=$1 _p_log=$2
   shift 2
-  case $side in
+  case $_p_side in
     master|slave) ;;
-    *) echo "pair_start: side '$side': expected master or slave" >&2; return 2 ;;
+    *) echo "pair_start: side '$_p_side': expected master or slave" >&2; return 2 ;;
   esac
-  if [ -n "${PAIR_PID[$side]:-}" ] && [ -z "${PAIR_RC[$side]:-}" ]; then
-    echo "pair_start: the $side runs already (PID ${PAIR_PID[$side]})" >&2
+  if [ -n "${PAIR_PID[$_p_side]:-}" ] && [ -z "${PAIR_RC[$_p_side]:-}" ]; then
+    echo "pair_start: the $_p_side runs already (PID ${PAIR_PID[$_p_side]})" >&2
     return 2
   fi
-  if [ "$log" = - ]; then
+  if [ "$_p_log" = - ]; then
     "$@" &
   else
-    "$@" >"$log" 2>&1 &
+    "$@" >"$_p_log" 2>&1 &
   fi
-  PAIR_PID[$side]=$!
-  PAIR_RC[$side]=
+  PAIR_PID[$_p_side]=$!
+  PAIR_RC[$_p_side]=
 }
 
 pair_stop() {  # [REASON]
-  local reason=${1:-} side pid rc i
-  local running
-  running=$(_pair_running)
-  [ -n "$running" ] || return 0
+  local _p_reason=${1:-} _p_side _p_pid _p_rc _p_i
+  local _p_running
+  _p_running=$(_pair_running)
+  [ -n "$_p_running" ] || return 0
   _PAIR_STOPPING=1
-  if [ -n "$reason" ]; then
-    echo "pair: $reason: stopping the $(echo $running | sed 's/ / and the /') (SIGTERM)" >&2
+  if [ -n "$_p_reason" ]; then
+    echo "pair: $_p_reason: stopping the $(echo $_p_running | sed 's/ / and the /') (SIGTERM)" >&2
   fi
-  for side in $running; do kill -TERM "${PAIR_PID[$side]}" 2>/dev/null || true; done
-  for side in $running; do
-    pid=${PAIR_PID[$side]}
-    for ((i = 0; i < PAIR_GRACE_S * 10; ++i)); do _pair_alive "$pid" || break; sleep 0.1; done
-    if _pair_alive "$pid"; then
-      echo "pair: the $side (PID $pid) did not stop within ${PAIR_GRACE_S} s: SIGKILL" >&2
-      kill -KILL "$pid" 2>/dev/null || true
+  for _p_side in $_p_running; do kill -TERM "${PAIR_PID[$_p_side]}" 2>/dev/null || true; done
+  for _p_side in $_p_running; do
+    _p_pid=${PAIR_PID[$_p_side]}
+    for ((_p_i = 0; _p_i < PAIR_GRACE_S * 10; ++_p_i)); do _pair_alive "$_p_pid" || break; sleep 0.1; done
+    if _pair_alive "$_p_pid"; then
+      echo "pair: the $_p_side (PID $_p_pid) did not stop within ${PAIR_GRACE_S} s: SIGKILL" >&2
+      kill -KILL "$_p_pid" 2>/dev/null || true
     fi
   done
-  for side in $running; do
-    rc=0
-    wait "${PAIR_PID[$side]}" 2>/dev/null || rc=$?
-    PAIR_RC[$side]=$rc
+  for _p_side in $_p_running; do
+    _p_rc=0
+    wait "${PAIR_PID[$_p_side]}" 2>/dev/null || _p_rc=$?
+    PAIR_RC[$_p_side]=$_p_rc
   done
   _PAIR_STOPPING=0
-  if [ -n "$reason" ]; then
+  if [ -n "$_p_reason" ]; then
     echo "pair: stopped: master exit ${PAIR_RC[master]:-not started}, slave exit ${PAIR_RC[slave]:-not started}" >&2
   fi
 }
 
 pair_wait() {  # [--timeout S] [--tick FUNC] [--keep-going]
-  local timeout=0 tick="" keep_going=0
+  local _p_timeout=0 _p_tick="" _p_keep_going=0
   while [ $# -gt 0 ]; do
     case $1 in
-      --timeout) timeout=$2; shift 2 ;;
-      --tick) tick=$2; shift 2 ;;
-      --keep-going) keep_going=1; shift ;;
+      --timeout) _p_timeout=$2; shift 2 ;;
+      --tick) _p_tick=$2; shift 2 ;;
+      --keep-going) _p_keep_going=1; shift ;;
       *) echo "pair_wait: unknown argument '$1'" >&2; return 2 ;;
     esac
   done
   PAIR_TIMED_OUT=0
-  local t0=$SECONDS sleeper="" first_fail="" side done_pid rc running waitset
-  while running=$(_pair_running) && [ -n "$running" ]; do
-    waitset=()
-    for side in $running; do waitset+=("${PAIR_PID[$side]}"); done
-    if [ -n "$tick" ] || [ "$timeout" != 0 ]; then
-      if [ -z "$sleeper" ]; then sleep 1 & sleeper=$!; fi
-      waitset+=("$sleeper")
+  local _p_t0=$SECONDS _p_sleeper="" _p_first_fail="" _p_side _p_done_pid _p_rc _p_running _p_waitset
+  while _p_running=$(_pair_running) && [ -n "$_p_running" ]; do
+    _p_waitset=()
+    for _p_side in $_p_running; do _p_waitset+=("${PAIR_PID[$_p_side]}"); done
+    if [ -n "$_p_tick" ] || [ "$_p_timeout" != 0 ]; then
+      if [ -z "$_p_sleeper" ]; then sleep 1 & _p_sleeper=$!; fi
+      _p_waitset+=("$_p_sleeper")
     fi
-    rc=0
-    done_pid=
-    wait -n -p done_pid "${waitset[@]}" || rc=$?
-    [ -n "$done_pid" ] || continue  # a trapped signal interrupted the wait (its trap has run)
-    if [ "$done_pid" = "$sleeper" ]; then
-      sleeper=
-      if [ -n "$tick" ]; then "$tick"; fi
-      if [ "$timeout" != 0 ] && [ $((SECONDS - t0)) -ge "$timeout" ]; then
+    _p_rc=0
+    _p_done_pid=
+    wait -n -p _p_done_pid "${_p_waitset[@]}" || _p_rc=$?
+    [ -n "$_p_done_pid" ] || continue  # a trapped signal interrupted the wait (its trap has run)
+    if [ "$_p_done_pid" = "$_p_sleeper" ]; then
+      _p_sleeper=
+      if [ -n "$_p_tick" ]; then "$_p_tick"; fi
+      if [ "$_p_timeout" != 0 ] && [ $((SECONDS - _p_t0)) -ge "$_p_timeout" ]; then
         PAIR_TIMED_OUT=1
-        pair_stop "still running after ${timeout} s"
+        pair_stop "still running after ${_p_timeout} s"
         break
       fi
       continue
     fi
-    for side in master slave; do
-      if [ "${PAIR_PID[$side]:-}" = "$done_pid" ]; then
-        PAIR_RC[$side]=$rc
-        if [ "$rc" != 0 ] && [ -z "$first_fail" ]; then first_fail=$side; fi
+    for _p_side in master slave; do
+      if [ "${PAIR_PID[$_p_side]:-}" = "$_p_done_pid" ]; then
+        PAIR_RC[$_p_side]=$_p_rc
+        if [ "$_p_rc" != 0 ] && [ -z "$_p_first_fail" ]; then _p_first_fail=$_p_side; fi
       fi
     done
-    if [ -n "$first_fail" ] && [ "$keep_going" = 0 ]; then
-      pair_stop "the $first_fail exited ${PAIR_RC[$first_fail]}"
+    if [ -n "$_p_first_fail" ] && [ "$_p_keep_going" = 0 ]; then
+      pair_stop "the $_p_first_fail exited ${PAIR_RC[$_p_first_fail]}"
     fi
   done
-  if [ -n "$sleeper" ]; then kill "$sleeper" 2>/dev/null || true; wait "$sleeper" 2>/dev/null || true; fi
+  if [ -n "$_p_sleeper" ]; then kill "$_p_sleeper" 2>/dev/null || true; wait "$_p_sleeper" 2>/dev/null || true; fi
   if [ "$PAIR_TIMED_OUT" = 1 ]; then return 124; fi
-  if [ -n "$first_fail" ]; then return "${PAIR_RC[$first_fail]}"; fi
+  if [ -n "$_p_first_fail" ]; then return "${PAIR_RC[$_p_first_fail]}"; fi
   return 0
 }
 
@@ -169,12 +169,12 @@ _pair_on_signal() {  # NAME STATUS
 }
 
 _pair_on_exit() {
-  local rc=$? cmd
+  local _p_rc=$? _p_cmd
   trap - EXIT
   trap '' INT TERM
-  pair_stop "exiting (status $rc)"
-  for cmd in "${_PAIR_AT_EXIT[@]}"; do eval "$cmd" || true; done
-  exit "$rc"
+  pair_stop "exiting (status $_p_rc)"
+  for _p_cmd in "${_PAIR_AT_EXIT[@]}"; do eval "$_p_cmd" || true; done
+  exit "$_p_rc"
 }
 
 trap '_pair_on_exit' EXIT

@@ -1,19 +1,24 @@
 #!/usr/bin/env bash
 # The soak: teleop-slave + teleop-master on 127.0.0.1 for M minutes (Case 1, the paper's jitter,
 # 5 % Bernoulli loss both ways), both processes' resident memory sampled every 10 s; fails when
-# memory grew after the warm-up. Not in CI. See tests/stress/README.md.
+# memory grew after the warm-up. The deadline misses are set against the machine's floor
+# (rt_floor before and after the run). Not in CI. See tests/stress/README.md.
 set -euo pipefail
 
 usage() {
   cat <<'EOF'
 Usage: bash tests/stress/soak.sh [--build DIR] [--out DIR] [--minutes M] [--max-growth-mb X]
-                                 [--domain N] [--help]
+                                 [--domain N] [--floor-seconds S] [--help]
 
 Runs teleop-slave and teleop-master on 127.0.0.1 through the netem shims for M minutes (Case 1
 with the paper's jitter and 5 % Bernoulli loss in both directions), samples each process's
 VmRSS (/proc/PID/status) every 10 s into OUT/rss.csv, and writes OUT/soak.md: RSS after the
 30 s warm-up, at the reference point and at the end per side, the growth, deadline misses and
-steps from each side's side.json, and the run's metrics (teleop-report).
+steps from each side's side.json, and the run's metrics (teleop-report). The network is Case 1's
+with loss, given to both sides as OUT/soak-network.pbtxt (--network). Before and after the run,
+rt_floor (two bare 1 kHz SCHED_FIFO loops, absolute clock_nanosleep) measures the machine's floor
+for S seconds each (OUT/floor-before.json, OUT/floor-after.json); soak.md sets each side's
+deadline-miss ratio against it.
 
   --build DIR         the build tree (default: build)
   --out DIR           output directory (default: out/soak)
@@ -22,10 +27,12 @@ steps from each side's side.json, and the run's metrics (teleop-report).
                       (default: 5). Reference: the 60 s sample, or the 30 s one for runs
                       shorter than 2 minutes.
   --domain N          DDS domain (default: 60 + PID % 40)
+  --floor-seconds S   rt_floor before and after the run, S seconds each (default: 30; 0: none)
   --help              this text
 
 Exit status: 0 when both sides ran and neither grew more than X MB; 1 when a side failed or
-memory grew; 2 on bad usage.
+memory grew; 2 on bad usage; 130 (143) when interrupted by SIGINT (SIGTERM): both sides are
+stopped first (SIGTERM, then SIGKILL after 15 s) and their files are kept.
 EOF
 }
 
@@ -36,6 +43,7 @@ out=out/soak
 minutes=10
 max_growth_mb=5
 domain=$(( 60 + $$ % 40 ))
+floor_s=30
 
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -44,6 +52,7 @@ while [ $# -gt 0 ]; do
     --minutes) minutes=${2:?--minutes needs a number}; shift 2 ;;
     --max-growth-mb) max_growth_mb=${2:?--max-growth-mb needs a number}; shift 2 ;;
     --domain) domain=${2:?--domain needs a number}; shift 2 ;;
+    --floor-seconds) floor_s=${2:?--floor-seconds needs a number}; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "soak.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -52,50 +61,51 @@ isnum() { awk -v v="$1" 'BEGIN { exit !(v ~ /^[0-9]+(\.[0-9]+)?$/ && v > 0) }'; 
 isnum "$minutes" || { echo "soak.sh: --minutes $minutes: expected a positive number" >&2; exit 2; }
 isnum "$max_growth_mb" || { echo "soak.sh: --max-growth-mb $max_growth_mb: expected a positive number" >&2; exit 2; }
 [[ "$domain" =~ ^[0-9]+$ ]] && [ "$domain" -le 232 ] || { echo "soak.sh: --domain $domain: expected 0..232" >&2; exit 2; }
+[[ "$floor_s" =~ ^[0-9]+$ ]] || { echo "soak.sh: --floor-seconds $floor_s: expected whole seconds" >&2; exit 2; }
 
 build=$(cd "$build" 2>/dev/null && pwd) || { echo "soak.sh: --build: no such directory" >&2; exit 2; }
 master_bin="$build/master/teleop-master"
 slave_bin="$build/slave/teleop-slave"
 report_bin="$build/common/tools/teleop-report"
+floor_bin="$build/tests/bench/rt_floor"
 base="$repo/deploy/scenarios/case1_free_motion.pbtxt"
-for f in "$master_bin" "$slave_bin" "$report_bin" "$base"; do
+for f in "$master_bin" "$slave_bin" "$report_bin" "$floor_bin" "$base"; do
   [ -e "$f" ] || { echo "soak.sh: missing $f (build first: make build)" >&2; exit 2; }
 done
 
+source "$repo/deploy/lib/pair.sh"  # pair_start, pair_wait; INT/TERM stop both sides and exit
+source "$here/json.sh"              # json_fields (as run.sh)
+
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
-rm -rf "$out/run" "$out/report"
+rm -rf "$out/run" "$out/report" "$out"/floor-*.json  # before anything runs
 mkdir -p "$out/run"
 duration=$(awk -v m="$minutes" 'BEGIN { printf "%g", m * 60 }')
 
 # Case 1 with the paper's jitter (as in the file) plus 5 % Bernoulli loss, packet channel.
-awk '
-  /^network *\{/ { skip = 1; next }
-  skip && /^\}/ { skip = 0; next }
-  skip { next }
-  /^name:/ { print "name: \"soak-case1-paper-loss5\""; next }
-  { print }
-  END {
-    print "network {"
-    print "  forward  { paper_jitter { base_s: 0.4 amplitude_s: 0.3 omega_rad_s: 2 } seed: 1 loss { bernoulli: 0.05 } }"
-    print "  backward { paper_jitter { base_s: 0.3 amplitude_s: 0.2 omega_rad_s: 3 } seed: 2 loss { bernoulli: 0.05 } }"
-    print "  channel: PACKET"
-    print "}"
-  }' "$base" > "$out/soak.pbtxt"
+cat > "$out/soak-network.pbtxt" <<'NET'
+# tests/stress/soak.sh: Case 1's paper jitter with 5 % Bernoulli loss both ways (--network).
+network {
+  forward  { paper_jitter { base_s: 0.4 amplitude_s: 0.3 omega_rad_s: 2 } seed: 1 loss { bernoulli: 0.05 } }
+  backward { paper_jitter { base_s: 0.3 amplitude_s: 0.2 omega_rad_s: 3 } seed: 2 loss { bernoulli: 0.05 } }
+  channel: PACKET
+}
+NET
 
-source "$here/json.sh"  # json_fields (as run.sh)
+floor() {  # before|after
+  [ "$floor_s" -gt 0 ] || return 0
+  echo "soak: machine floor $1 the run: rt_floor, 2 loops, $floor_s s" >&2
+  "$floor_bin" --seconds "$floor_s" --loops 2 > "$out/floor-$1.json" || echo "soak: rt_floor failed" >&2
+}
 
 rss_kb() { awk '/^VmRSS:/ { print $2; found = 1 } END { if (!found) print "" }' "/proc/$1/status" 2>/dev/null || true; }
 
-common=(--scenario "$out/soak.pbtxt" --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1
-        --duration "$duration" --quiet --wait-timeout 30)
+floor before
+common=(--scenario "$base" --network "$out/soak-network.pbtxt" --domain "$domain"
+        --peer 127.0.0.1 --interface 127.0.0.1 --duration "$duration" --quiet --wait-timeout 30)
 echo "soak: $minutes min ($duration s) on 127.0.0.1, DDS domain $domain, into $out" >&2
-"$slave_bin" "${common[@]}" --out "$out/run/slave" > "$out/run/slave.log" 2>&1 &
-spid=$!
-"$master_bin" "${common[@]}" --out "$out/run/master" > "$out/run/master.log" 2>&1 &
-mpid=$!
-cleanup() { kill "$mpid" "$spid" 2>/dev/null || true; }
-trap cleanup EXIT INT TERM
+pair_start slave "$out/run/slave.log" "$slave_bin" "${common[@]}" --out "$out/run/slave"
+pair_start master "$out/run/master.log" "$master_bin" "${common[@]}" --out "$out/run/master"
 
 # Sample every 10 s while either runs; stop both (SIGTERM, they write complete files) when the
 # run overstays by 90 s (wait-timeout 30 s plus the start handshake and the final flush).
@@ -103,32 +113,24 @@ echo "t_s,master_rss_kb,slave_rss_kb" > "$out/rss.csv"
 t0=$(date +%s)
 limit=$(awk -v d="$duration" 'BEGIN { printf "%d", d + 90 }')
 next_sample=0
-killed=0
-while kill -0 "$mpid" 2>/dev/null || kill -0 "$spid" 2>/dev/null; do
+sample_rss() {  # pair_wait's tick, about once a second
+  local now m s
   now=$(( $(date +%s) - t0 ))
-  if [ "$now" -ge "$next_sample" ]; then
-    m=$(rss_kb "$mpid"); s=$(rss_kb "$spid")
-    echo "$now,${m:-},${s:-}" >> "$out/rss.csv"
-    [ $((next_sample % 60)) -eq 0 ] && echo "soak: t=${now} s RSS master ${m:-gone} kB, slave ${s:-gone} kB" >&2
-    next_sample=$((next_sample + 10))
+  [ "$now" -ge "$next_sample" ] || return 0
+  m=$(rss_kb "${PAIR_PID[master]}"); s=$(rss_kb "${PAIR_PID[slave]}")
+  echo "$now,${m:-},${s:-}" >> "$out/rss.csv"
+  if [ $((next_sample % 60)) -eq 0 ]; then
+    echo "soak: t=${now} s RSS master ${m:-gone} kB, slave ${s:-gone} kB" >&2
   fi
-  if [ "$now" -gt "$limit" ] && [ "$killed" = 0 ]; then
-    echo "soak: still running after $now s: stopping both (SIGTERM)" >&2
-    kill -TERM "$mpid" "$spid" 2>/dev/null || true
-    killed=1
-  fi
-  if [ "$now" -gt $((limit + 20)) ] && [ "$killed" = 1 ]; then
-    kill -KILL "$mpid" "$spid" 2>/dev/null || true
-    killed=2
-  fi
-  sleep 1
-done
-rm_=0 rs_=0
-wait "$mpid" || rm_=$?
-wait "$spid" || rs_=$?
-trap - EXIT INT TERM
+  next_sample=$((next_sample + 10))
+}
+sample_rss
+pair_wait --timeout "$limit" --tick sample_rss || true  # a failing side stops the other
+killed=$PAIR_TIMED_OUT
+rm_=${PAIR_RC[master]} rs_=${PAIR_RC[slave]}
 wall=$(( $(date +%s) - t0 ))
 echo "soak: master exit $rm_, slave exit $rs_, $wall s" >&2
+floor after
 
 rr=0
 if [ "$rm_" = 0 ] && [ "$rs_" = 0 ]; then
@@ -192,6 +194,22 @@ mf="$out/report/soak/metrics.json"
 met=(n/a n/a n/a n/a)
 [ -s "$mf" ] && IFS=$'\t' read -r -a met < <(json_fields "$mf" bounded rms_error_late_rad max_error_late_rad torque_tv_rate_nm_per_s)
 mb() { awk -v k="$1" 'BEGIN { if (k ~ /^-?[0-9]+$/) printf "%.1f", k / 1024; else print k }'; }
+
+# The floor: misses and periods before and after, pooled; each side's miss ratio over it.
+floor_of() {  # before|after -> "misses periods p99_us"
+  local f="$out/floor-$1.json"
+  if [ -s "$f" ]; then json_fields "$f" misses periods lateness_us.p99 | tr '\t' ' '; else echo "n/a n/a n/a"; fi
+}
+read -r fb_m fb_p fb_99 < <(floor_of before)
+read -r fa_m fa_p fa_99 < <(floor_of after)
+floor_pct() {  # misses periods
+  awk -v m="$1" -v p="$2" 'BEGIN { if (m ~ /^[0-9]+$/ && p > 0) printf "%.4f %%", 100 * m / p; else print "n/a" }'
+}
+floor_ratio=$(awk -v a="$fb_m" -v b="$fa_m" -v p="$fb_p" -v q="$fa_p" '
+  BEGIN { if (a ~ /^[0-9]+$/ && b ~ /^[0-9]+$/ && p + q > 0) printf "%.6g", (a + b) / (p + q); else print "n/a" }')
+over_floor() {  # side miss ratio -> "x R" or n/a
+  awk -v r="$1" -v f="$floor_ratio" 'BEGIN { if (r ~ /^[0-9.eE+-]+$/ && f ~ /^[0-9.eE+-]+$/ && f > 0) printf "%.2f", r / f; else print "n/a" }'
+}
 pct() { awk -v a="$1" -v g="$2" 'BEGIN { if (a ~ /^[0-9]+$/ && g ~ /^-?[0-9]+$/ && a > 0) printf "%+.2f %%", 100 * g / a; else print "n/a" }'; }
 
 {
@@ -206,6 +224,11 @@ pct() { awk -v a="$1" -v g="$2" 'BEGIN { if (a ~ /^[0-9]+$/ && g ~ /^-?[0-9]+$/ 
   echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
   echo "| master | $(mb "$w_m") | $(mb "$r_m") | $(mb "$e_m") | $(mb "$g_m") | $(pct "$r_m" "$g_m") | $k_m | $(mb "${sm[3]}") / $(mb "${sm[4]}") / $(mb "${sm[5]}") | ${sm[0]} | ${sm[1]} | ${sm[2]} | ${sm[6]} | ${sm[9]} + ${sm[10]} |"
   echo "| slave | $(mb "$w_s") | $(mb "$r_s") | $(mb "$e_s") | $(mb "$g_s") | $(pct "$r_s" "$g_s") | $k_s | $(mb "${ss[3]}") / $(mb "${ss[4]}") / $(mb "${ss[5]}") | ${ss[0]} | ${ss[1]} | ${ss[2]} | ${ss[6]} | ${ss[9]} + ${ss[10]} |"
+  echo
+  echo "Deadline misses (a period woken more than 1 ms late) against the machine's floor, rt_floor's two"
+  echo "bare 1 kHz SCHED_FIFO loops for $floor_s s just before and just after the run: floor before"
+  echo "$(floor_pct "$fb_m" "$fb_p") ($fb_m of $fb_p periods, lateness p99 $fb_99 us), after $(floor_pct "$fa_m" "$fa_p") ($fa_m of $fa_p, p99 $fa_99 us),"
+  echo "pooled $(awk -v r="$floor_ratio" 'BEGIN { if (r ~ /^[0-9.eE+-]+$/) printf "%.4f %%", 100 * r; else print "n/a" }'); master ${sm[2]} = $(over_floor "${sm[2]}") x the floor, slave ${ss[2]} = $(over_floor "${ss[2]}") x the floor."
   echo
   echo "RSS is VmRSS from /proc/PID/status every 10 s (mlockall counts every mapped page as resident);"
   echo "side.json's resident_kb is each process's own reading (start: before the run, end: after it)."

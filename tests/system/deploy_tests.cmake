@@ -30,3 +30,21 @@ function(teleop_netns_test name secured)
 endfunction()
 teleop_netns_test(netns_two_hosts 0)
 teleop_netns_test(netns_two_hosts_secured 1)
+
+# pair_lib_sigint: a script that starts a pair through deploy/lib/pair.sh, SIGINT in the middle of
+#   the run: it exits 130, both sides are gone, their files are complete (side.json, metrics.json,
+#   recordings with footers). soak_sigint: the same for tests/stress/soak.sh.
+#   (tests/system/pair_sigint_test.sh; about 10 s each.)
+foreach(kind lib soak)
+  if(kind STREQUAL "lib")
+    set(name pair_lib_sigint)
+  else()
+    set(name soak_sigint)
+  endif()
+  add_test(NAME ${name}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pair_sigint_test.sh ${kind}
+            ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/${name})
+  set_tests_properties(${name} PROPERTIES
+    LABELS system TIMEOUT 180 RUN_SERIAL TRUE
+    REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>;$<TARGET_FILE:teleop-report>")
+endforeach()
