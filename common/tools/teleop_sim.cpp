@@ -39,6 +39,9 @@ int main(int argc, char** argv) {
                  "resolved against FILE's directory); its problems are reported with FILE's path")
       ->type_name("FILE");
   auto* seed_opt = app.add_option("--seed", seed, "network noise seed (forward N, backward N+1)");
+  double duration = 0.0;
+  app.add_option("--duration", duration, "override the scenario's duration [s]")
+      ->check(CLI::PositiveNumber);
   app.add_option("--out", out_dir, "output directory (default out/sim/<scenario>-<controller>)");
   app.add_flag("-q,--quiet", quiet, "no progress or summary on stderr");
   try {
@@ -51,6 +54,7 @@ int main(int argc, char** argv) {
   try {
     teleop::config::Scenario sc = teleop::config::load_scenario(scenario_path, network_path);
     if (!controller_text.empty()) teleop::config::parse_controller(controller_text, sc.controller);
+    if (duration > 0) sc.simulation.duration_s = duration;
     if (out_dir.empty()) {
       const std::string stem = std::filesystem::path(scenario_path).stem().string();
       out_dir = "out/sim/" + stem + "-" + teleop::config::to_string(sc.controller);

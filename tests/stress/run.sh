@@ -10,8 +10,9 @@ usage() {
 Usage: bash tests/stress/run.sh [--build DIR] [--out DIR] [--subset ci|full] [--networked]
                                 [--duration S] [--jobs N] [--help]
 
-Runs Case 1 (deploy/scenarios/case1_free_motion.pbtxt) with its network block replaced, one
-teleop-sim run (channel: PACKET) per cell of the matrix
+Runs Case 1 (deploy/scenarios/case1_free_motion.pbtxt) with its network block replaced (a file
+per cell in OUT/networks, given with --network), one teleop-sim run (channel: PACKET) per cell of
+the matrix
   delay model  constant 0.3 s | paper jitter | Pareto (scale 0.2 s, shape 2.5, max 2 s)
                | Markov regimes (0.1 s constant <-> paper jitter, mean dwell 1 s) | replayed trace
                | paper jitter with a 3 s outage each way (forward at 12 s, backward at 18 s)
@@ -86,8 +87,8 @@ fi
 
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
-rm -rf "$out/cells" "$out/scenarios" "$out/traces" "$out/logs" "$out/net"
-mkdir -p "$out/cells" "$out/scenarios" "$out/traces" "$out/logs"
+rm -rf "$out/cells" "$out/scenarios" "$out/networks" "$out/traces" "$out/logs" "$out/net"
+mkdir -p "$out/cells" "$out/networks" "$out/traces" "$out/logs"
 
 sim_duration=${duration:-$(awk '/^simulation *\{/ { for (i = 1; i <= NF; ++i) if ($i == "duration_s:") print $(i + 1) }' "$base")}
 sim_duration=${sim_duration:-30}
@@ -175,30 +176,21 @@ link_body() {  # direction(forward|backward) model loss reorder
   printf ' reorder: %s' "$reorder"
 }
 
-# Case 1 with its name, controller, (duration) and network block replaced.
-write_scenario() {  # file id model loss reorder controller channel
-  local file=$1 id=$2 model=$3 loss=$4 reorder=$5 ctl=$6 channel=$7
-  local fwd bwd
-  fwd=$(link_body forward "$model" "$loss" "$reorder")
-  bwd=$(link_body backward "$model" "$loss" "$reorder")
-  awk -v id="$id" -v ctl="$(echo "$ctl" | tr a-z A-Z)" -v dur="$duration" \
-      -v fwd="$fwd" -v bwd="$bwd" -v channel="$channel" '
-    /^network *\{/ { skip = 1; next }
-    skip && /^\}/ { skip = 0; next }
-    skip { next }
-    /^name:/ { print "name: \"stress-" id "\""; next }
-    /^controller:/ { print "controller: " ctl; next }
-    /^simulation *\{/ && dur != "" { sub(/duration_s: *[0-9.eE+-]+/, "duration_s: " dur) }
-    { print }
-    END {
-      print "# tests/stress/run.sh cell " id
-      print "network {"
-      print "  forward {\n    " fwd "\n  }"
-      print "  backward {\n    " bwd "\n  }"
-      print "  channel: " channel
-      print "}"
-    }' "$base" > "$file"
+# The cell's network block, for --network (Case 1 itself is not rewritten: the controller and the
+# duration go on the command line).
+write_network() {  # file id model loss reorder channel
+  local file=$1 id=$2 model=$3 loss=$4 reorder=$5 channel=$6
+  {
+    echo "# tests/stress/run.sh cell $id"
+    echo "network {"
+    printf '  forward {\n    %s\n  }\n' "$(link_body forward "$model" "$loss" "$reorder")"
+    printf '  backward {\n    %s\n  }\n' "$(link_body backward "$model" "$loss" "$reorder")"
+    echo "  channel: $channel"
+    echo "}"
+  } > "$file"
 }
+duration_arg=()
+[ -z "$duration" ] || duration_arg=(--duration "$duration")
 
 # --- metrics.json -> one tab-separated row ------------------------------------------------------------
 # Fields: bounded rms max settle tv peak fwd_p50 fwd_p99 bwd_p50 bwd_p99 sh_m sh_s she_m she_s
@@ -217,7 +209,7 @@ i=0
 for cell in "${cells[@]}"; do
   read -r m l r c <<< "$cell"
   id=$(cell_id "$m" "$l" "$r" "$c")
-  write_scenario "$out/scenarios/$id.pbtxt" "$id" "$m" "$l" "$r" "$c" PACKET
+  write_network "$out/networks/$id.pbtxt" "$id" "$m" "$l" "$r" PACKET
   i=$((i + 1))
   echo "$i $n $id $c $m $l $r" >> "$out/cells.txt"
 done
@@ -225,8 +217,10 @@ done
 run_cell() {  # i n id controller [model loss reorder]
   local i=$1 n=$2 id=$3 c=$4 rc=0 t0 t1
   t0=$(date +%s%N)
-  timeout 300 "$STRESS_SIM" --scenario "$STRESS_OUT/scenarios/$id.pbtxt" --controller "$c" \
-    --out "$STRESS_OUT/cells/$id" -q > "$STRESS_OUT/logs/$id.log" 2>&1 || rc=$?
+  # shellcheck disable=SC2086  # STRESS_DURATION_ARG: empty or "--duration S"
+  timeout 300 "$STRESS_SIM" --scenario "$STRESS_BASE" --network "$STRESS_OUT/networks/$id.pbtxt" \
+    --controller "$c" $STRESS_DURATION_ARG --out "$STRESS_OUT/cells/$id" -q \
+    > "$STRESS_OUT/logs/$id.log" 2>&1 || rc=$?
   t1=$(date +%s%N)
   echo "$rc" > "$STRESS_OUT/logs/$id.rc"
   local what=ok
@@ -235,7 +229,7 @@ run_cell() {  # i n id controller [model loss reorder]
   printf 'stress: cell %d/%d %-24s %s (%d ms)\n' "$i" "$n" "$id" "$what" $(((t1 - t0) / 1000000)) >&2
 }
 export -f run_cell
-export STRESS_SIM="$sim" STRESS_OUT="$out"
+export STRESS_SIM="$sim" STRESS_OUT="$out" STRESS_BASE="$base" STRESS_DURATION_ARG="${duration_arg[*]}"
 
 echo "stress: $n cells ($subset), ${sim_duration} s simulated each, $jobs in parallel, into $out" >&2
 t_start=$(date +%s%N)
@@ -249,28 +243,27 @@ if [ "$networked" = 1 ]; then
   net_cells=("paper 0 INDEPENDENT aftc" "paper 0.2 INDEPENDENT aftc" "pareto 0.05 INDEPENDENT aftc")
   mkdir -p "$out/net"
   net_duration=${duration:-$sim_duration}
+  source "$repo/deploy/lib/pair.sh"  # pair_start, pair_wait; INT/TERM stop both sides and exit
   dom_base=$(( 150 + ($$ % 25) * 3 ))  # own DDS domains (150..224), one per run
   k=0
   for cell in "${net_cells[@]}"; do
     read -r m l r c <<< "$cell"
     id=$(cell_id "$m" "$l" "$r" "$c")
     run="$out/net/$id"
-    write_scenario "$out/scenarios/net-$id.pbtxt" "net-$id" "$m" "$l" "$r" "$c" PACKET
+    write_network "$out/networks/net-$id.pbtxt" "net-$id" "$m" "$l" "$r" PACKET
     mkdir -p "$run"
     dom=$((dom_base + k))
     echo "stress: networked $((k + 1))/${#net_cells[@]} $id (domain $dom, $net_duration s)" >&2
-    common=(--scenario "$out/scenarios/net-$id.pbtxt" --controller "$c" --domain "$dom"
-            --peer 127.0.0.1 --interface 127.0.0.1 --duration "$net_duration" --quiet
-            --wait-timeout 30)
+    common=(--scenario "$base" --network "$out/networks/net-$id.pbtxt" --controller "$c"
+            --domain "$dom" --peer 127.0.0.1 --interface 127.0.0.1 --duration "$net_duration"
+            --quiet --wait-timeout 30)
     limit=$(awk -v d="$net_duration" 'BEGIN { printf "%d", d + 60 }')
     t0=$(date +%s)
-    rs=0 rm=0 rr=0
-    timeout -k 5 "$limit" "$slave_bin" "${common[@]}" --out "$run/slave" > "$run/slave.log" 2>&1 &
-    spid=$!
-    trap 'kill "$spid" 2>/dev/null; exit 130' INT TERM  # do not leave the slave behind
-    timeout -k 5 "$limit" "$master_bin" "${common[@]}" --out "$run/master" > "$run/master.log" 2>&1 || rm=$?
-    wait "$spid" || rs=$?
-    trap - INT TERM
+    rr=0
+    pair_start slave "$run/slave.log" "$slave_bin" "${common[@]}" --out "$run/slave"
+    pair_start master "$run/master.log" "$master_bin" "${common[@]}" --out "$run/master"
+    pair_wait --timeout "$limit" || true
+    rm=${PAIR_RC[master]} rs=${PAIR_RC[slave]}
     if [ "$rm" = 0 ] && [ "$rs" = 0 ]; then
       "$report_bin" "$run" --out "$out/net/$id-report" --label networked \
         --title "stress $id, networked" > "$run/report.log" 2>&1 || rr=$?
