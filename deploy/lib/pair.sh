@@ -14,8 +14,9 @@
 #   pair_at_exit CMD [ARG...]           # run at exit, after both sides have been stopped and reaped
 #   pair_domain LO HI                   # a DDS domain in [LO, HI] from this script's PID
 #
-# pair_wait returns 0 when both sides exited 0; otherwise the first failing side's code, or 124
-# when --timeout S seconds passed (PAIR_TIMED_OUT=1; the sides are stopped as by pair_stop). A
+# pair_wait returns 0 when both sides exited 0; otherwise the first failing side's code (that side
+# in PAIR_FAILED), or 124 when --timeout S seconds passed (PAIR_TIMED_OUT=1; the sides are stopped
+# as by pair_stop). A
 # side that fails makes pair_wait stop the other (it would only wait for its peer), unless
 # --keep-going. --tick FUNC calls FUNC about once a second while the pair runs (sampling, say).
 #
@@ -38,6 +39,7 @@ fi
 declare -gA PAIR_PID=() PAIR_RC=()
 declare -ga _PAIR_AT_EXIT=()
 PAIR_TIMED_OUT=0
+PAIR_FAILED=
 PAIR_GRACE_S=${PAIR_GRACE_S:-15}
 _PAIR_STOPPING=0
 
@@ -120,6 +122,7 @@ pair_wait() {  # [--timeout S] [--tick FUNC] [--keep-going]
     esac
   done
   PAIR_TIMED_OUT=0
+  PAIR_FAILED=
   local _p_t0=$SECONDS _p_sleeper="" _p_first_fail="" _p_side _p_done_pid _p_rc _p_running _p_waitset
   while _p_running=$(_pair_running) && [ -n "$_p_running" ]; do
     _p_waitset=()
@@ -153,6 +156,7 @@ pair_wait() {  # [--timeout S] [--tick FUNC] [--keep-going]
     fi
   done
   if [ -n "$_p_sleeper" ]; then kill "$_p_sleeper" 2>/dev/null || true; wait "$_p_sleeper" 2>/dev/null || true; fi
+  PAIR_FAILED=$_p_first_fail
   if [ "$PAIR_TIMED_OUT" = 1 ]; then return 124; fi
   if [ -n "$_p_first_fail" ]; then return "${PAIR_RC[$_p_first_fail]}"; fi
   return 0

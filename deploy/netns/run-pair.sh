@@ -16,9 +16,10 @@
 # (seconds before both sides are stopped, default 600). --scenario or --domain among ARGS replace
 # the script's defaults.
 #
-# Exit: 0 when both sides exited 0, else the failing side's code (the first to fail); 2 on bad
-# usage; 77 (skip) when not root or when `ip netns` does not work here. Whatever happens, the
-# namespaces and the processes started in them are removed on exit.
+# Exit: 0 when both sides exited 0, else the failing side's code (the first to fail); 1 on the
+# timeout; 2 on bad usage; 77 (skip) when not root or when `ip netns` does not work here; 130 / 143
+# on SIGINT / SIGTERM. Whatever happens, both sides are stopped (deploy/lib/pair.sh: SIGTERM, a
+# bounded wait, SIGKILL) and then the namespaces and anything left in them are removed.
 set -euo pipefail
 
 me=run-pair
@@ -34,6 +35,7 @@ extra=("$@")
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 repo=$(cd "$here/../.." && pwd)
+source "$repo/deploy/lib/pair.sh"  # pair_start, pair_wait, pair_at_exit; the EXIT/INT/TERM traps
 master_bin=$build/master/teleop-master
 slave_bin=$build/slave/teleop-slave
 for b in "$master_bin" "$slave_bin"; do
@@ -60,7 +62,7 @@ if [ $have_scenario -eq 0 ]; then
   if [ ! -r "$scenario" ]; then echo "$me: scenario $scenario: not readable" >&2; exit 2; fi
   defaults+=(--scenario "$scenario")
 fi
-if [ $have_domain -eq 0 ]; then defaults+=(--domain $(( ($$ % 100) + 100 ))); fi
+if [ $have_domain -eq 0 ]; then defaults+=(--domain "$(pair_domain 100 199)"); fi
 limit=${RUN_PAIR_TIMEOUT:-600}
 case $limit in ''|*[!0-9]*) echo "$me: RUN_PAIR_TIMEOUT=$limit: expected whole seconds" >&2; exit 2 ;; esac
 
@@ -81,32 +83,13 @@ veth_s=vs-$$
 subnet=10.77.$(( (RANDOM % 200) + 20 ))
 ip_m=$subnet.1
 ip_s=$subnet.2
-pid_m=
-pid_s=
-sleeper=
 made_m=0
 made_s=0
 
-# A child that has exited but is not reaped yet still answers kill -0: look at its state.
-alive() {
-  local st
-  st=$(sed 's/.*) //' "/proc/$1/stat" 2>/dev/null | cut -d' ' -f1) || return 1
-  [ -n "$st" ] && [ "$st" != Z ]
-}
-
-# shellcheck disable=SC2317  # invoked by the EXIT trap
-cleanup() {
-  local rc=$?
-  trap - EXIT INT TERM
-  local p
-  for p in $pid_m $pid_s; do kill -TERM "$p" 2>/dev/null || true; done
-  for p in $pid_m $pid_s; do
-    for _ in $(seq 50); do alive "$p" || break; sleep 0.1; done
-    kill -KILL "$p" 2>/dev/null || true
-    wait "$p" 2>/dev/null || true
-  done
-  if [ -n "$sleeper" ]; then kill "$sleeper" 2>/dev/null || true; wait "$sleeper" 2>/dev/null || true; fi
-  local ns namespaces=()
+# After pair.sh has stopped and reaped both sides (it runs this last, on any exit).
+# shellcheck disable=SC2317  # invoked through pair_at_exit
+remove_namespaces() {
+  local ns p namespaces=()
   if [ "$made_m" -eq 1 ]; then namespaces+=("$ns_m"); fi
   if [ "$made_s" -eq 1 ]; then namespaces+=("$ns_s"); fi
   for ns in "${namespaces[@]}"; do
@@ -114,11 +97,8 @@ cleanup() {
     for p in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$p" 2>/dev/null || true; done
     ip netns del "$ns" 2>/dev/null || echo "$me: warning: could not delete namespace $ns" >&2
   done
-  exit "$rc"
 }
-trap cleanup EXIT
-trap 'echo "$me: interrupted, stopping both sides" >&2; exit 130' INT
-trap 'echo "$me: terminated, stopping both sides" >&2; exit 143' TERM
+pair_at_exit remove_namespaces
 
 make_ns() {
   local err
@@ -170,56 +150,16 @@ out=$(cd "$out" && pwd)
 echo "$me: master in netns $ns_m ($ip_m), slave in netns $ns_s ($ip_s), veth $veth_m<->$veth_s"
 echo "$me: logs $out/master.log, $out/slave.log; outputs $out/master, $out/slave"
 
-ip netns exec "$ns_s" "$slave_bin" "${defaults[@]}" --peer "$ip_m" --interface "$ip_s" \
-  --out "$out/slave" "${extra[@]}" >"$out/slave.log" 2>&1 &
-pid_s=$!
-ip netns exec "$ns_m" "$master_bin" "${defaults[@]}" --peer "$ip_s" --interface "$ip_m" \
-  --out "$out/master" "${extra[@]}" >"$out/master.log" 2>&1 &
-pid_m=$!
-sleep "$limit" &
-sleeper=$!
-
-rc_m=
-rc_s=
-first_fail=
-timed_out=0
-while [ -z "$rc_m" ] || [ -z "$rc_s" ]; do
-  waitset=("$sleeper")
-  [ -z "$rc_m" ] && waitset+=("$pid_m")
-  [ -z "$rc_s" ] && waitset+=("$pid_s")
-  rc=0
-  done_pid=
-  wait -n -p done_pid "${waitset[@]}" || rc=$?
-  if [ "$done_pid" = "$sleeper" ]; then
-    sleeper=
-    timed_out=1
-    echo "$me: timeout after ${limit}s: stopping the sides still running" >&2
-    if [ -z "$rc_m" ]; then kill -TERM "$pid_m" 2>/dev/null || true; fi
-    if [ -z "$rc_s" ]; then kill -TERM "$pid_s" 2>/dev/null || true; fi
-    # Give them a moment to close their recordings, then the EXIT trap does the rest.
-    for _ in $(seq 50); do
-      { [ -n "$rc_m" ] || ! alive "$pid_m"; } && { [ -n "$rc_s" ] || ! alive "$pid_s"; } && break
-      sleep 0.1
-    done
-    break
-  elif [ "$done_pid" = "$pid_m" ]; then
-    rc_m=$rc; pid_m=
-    echo "$me: master exited $rc_m"
-    if [ "$rc_m" -ne 0 ] && [ -z "$first_fail" ]; then first_fail=master; fi
-  elif [ "$done_pid" = "$pid_s" ]; then
-    rc_s=$rc; pid_s=
-    echo "$me: slave exited $rc_s"
-    if [ "$rc_s" -ne 0 ] && [ -z "$first_fail" ]; then first_fail=slave; fi
-  else
-    echo "$me: internal error: wait returned $rc for '$done_pid'" >&2
-    exit 1
-  fi
-  # One side failed: the other would only wait for it, so stop it (cleanly, SIGTERM).
-  if [ -n "$first_fail" ]; then
-    [ -n "$pid_m" ] && { echo "$me: stopping the master" >&2; kill -TERM "$pid_m" 2>/dev/null || true; }
-    [ -n "$pid_s" ] && { echo "$me: stopping the slave" >&2; kill -TERM "$pid_s" 2>/dev/null || true; }
-  fi
-done
+pair_start slave "$out/slave.log" ip netns exec "$ns_s" "$slave_bin" "${defaults[@]}" \
+  --peer "$ip_m" --interface "$ip_s" --out "$out/slave" "${extra[@]}"
+pair_start master "$out/master.log" ip netns exec "$ns_m" "$master_bin" "${defaults[@]}" \
+  --peer "$ip_s" --interface "$ip_m" --out "$out/master" "${extra[@]}"
+# One side failing stops the other (it would only wait for it); the timeout stops both.
+pair_wait --timeout "$limit" || true
+rc_m=${PAIR_RC[master]} rc_s=${PAIR_RC[slave]}
+timed_out=$PAIR_TIMED_OUT
+first_fail=$PAIR_FAILED
+echo "$me: master exited $rc_m, slave exited $rc_s"
 
 # What crossed the "wire": the veth and loopback counters of both namespaces, before they go.
 counter() { ip netns exec "$1" cat "/sys/class/net/$2/statistics/$3" 2>/dev/null || echo 0; }
