@@ -21,6 +21,18 @@ add_dependencies(test_networked teleop-master teleop-slave teleop-report)
 gtest_discover_tests(test_networked DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS system TIMEOUT 200 RUN_SERIAL TRUE)
 
+# --network FILE on teleop-sim and the sides (issue 10): applies, resolves, refuses, hashes.
+add_executable(test_network_override test_network_override.cpp)
+target_link_libraries(test_network_override PRIVATE teleop::test_support teleop::recording
+                                                     GTest::gtest_main teleop::warnings)
+target_compile_definitions(test_network_override PRIVATE
+  TELEOP_SIM_BIN="$<TARGET_FILE:teleop-sim>"
+  TELEOP_MASTER_BIN="$<TARGET_FILE:teleop-master>"
+  TELEOP_SLAVE_BIN="$<TARGET_FILE:teleop-slave>")
+add_dependencies(test_network_override teleop-sim teleop-master teleop-slave)
+gtest_discover_tests(test_network_override DISCOVERY_MODE PRE_TEST
+  PROPERTIES LABELS system TIMEOUT 200 RUN_SERIAL TRUE)
+
 add_executable(test_faults test_faults.cpp)
 target_link_libraries(test_faults PRIVATE teleop::test_support teleop::recording GTest::gtest_main
                                           teleop::warnings)
