@@ -16,7 +16,15 @@
   - unicast discovery: the other host is the initial peer, no multicast is needed (UDP ports
     7400 + 250 * domain + {0, 1, 10 + 2p, 11 + 2p} must be open between the hosts);
   - state topics BEST_EFFORT, KEEP_LAST 1, data sharing off; the session topic RELIABLE,
-    TRANSIENT_LOCAL, so a late joiner still sees the other side's digest.
+    TRANSIENT_LOCAL, so a late joiner still sees the other side's digest;
+  - the state topics' DDS deadline and AUTOMATIC liveliness lease are the safety layer's watchdog
+    ages, which depend on the scenario (the incoming link's largest delay + 0.5 s): the values
+    here are Case 1's (2.5 s; deploy/scenarios/case1_free_motion.pbtxt), for another scenario
+    see "watchdog_age_s" in a run's side.json.
+
+  tests/system/test_profiles.cpp loads this file with Fast DDS's XMLProfileManager and checks it
+  against the QoS of the entities the real endpoint creates (transport, discovery, every writer
+  and reader).
 
   Nothing here is a default profile (is_default_profile="false"): the executables set the same
   in code, with their netem shim chained over UDPv4, and a second, plain UDPv4 transport next to
@@ -74,9 +82,30 @@
         <reliability>
           <kind>BEST_EFFORT</kind>
         </reliability>
+        <!-- The code keeps Fast DDS's DataWriterQos default here; the state readers ask for
+             VOLATILE, so no late joiner is sent an old sample. -->
         <durability>
-          <kind>VOLATILE</kind>
+          <kind>TRANSIENT_LOCAL</kind>
         </durability>
+        <!-- The safety layer's DDS deadline and liveliness (Case 1): the master's watchdog age,
+             its incoming link's largest delay (2 s) + 0.5 s; announcements at a quarter. -->
+        <deadline>
+          <period>
+            <sec>2</sec>
+            <nanosec>500000000</nanosec>
+          </period>
+        </deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration>
+            <sec>2</sec>
+            <nanosec>500000000</nanosec>
+          </lease_duration>
+          <announcement_period>
+            <sec>0</sec>
+            <nanosec>625000000</nanosec>
+          </announcement_period>
+        </liveliness>
         <data_sharing>
           <kind>OFF</kind>
         </data_sharing>
@@ -98,6 +127,20 @@
         <durability>
           <kind>VOLATILE</kind>
         </durability>
+        <!-- This side's watchdog age (Case 1): 2 s + 0.5 s. -->
+        <deadline>
+          <period>
+            <sec>2</sec>
+            <nanosec>500000000</nanosec>
+          </period>
+        </deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration>
+            <sec>2</sec>
+            <nanosec>500000000</nanosec>
+          </lease_duration>
+        </liveliness>
         <data_sharing>
           <kind>OFF</kind>
         </data_sharing>

@@ -33,6 +33,13 @@ add_dependencies(test_network_override teleop-sim teleop-master teleop-slave)
 gtest_discover_tests(test_network_override DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS system TIMEOUT 200 RUN_SERIAL TRUE)
 
+# deploy/profiles/*.xml against the QoS the endpoint sets (issue 10): Fast DDS loads the XML.
+add_executable(test_profiles test_profiles.cpp)
+target_link_libraries(test_profiles PRIVATE teleop::transport teleop::config teleop::test_support
+                                            fastrtps GTest::gtest_main teleop::warnings)
+gtest_discover_tests(test_profiles DISCOVERY_MODE PRE_TEST
+  PROPERTIES LABELS system TIMEOUT 120 RUN_SERIAL TRUE)
+
 add_executable(test_faults test_faults.cpp)
 target_link_libraries(test_faults PRIVATE teleop::test_support teleop::recording GTest::gtest_main
                                           teleop::warnings)
