@@ -62,15 +62,20 @@ check() {  # DESCRIPTION COMMAND...
   shift
   if "$@"; then echo "$me: ok: $d"; else echo "$me: FAILED: $d" >&2; fail=1; fi
 }
-# Mid-run: both recordings are being written (the run has started), then 3 s more.
+# Mid-run: both recordings hold steps (each has grown past 64 kB: a few hundred steps after its
+# header), then 2 s more.
+size() { stat -c %s "$1" 2>/dev/null || echo 0; }
 started=0
-for _ in $(seq 600); do
-  if [ -s "$run/master/recording.pb" ] && [ -s "$run/slave/recording.pb" ]; then started=1; break; fi
+for _ in $(seq 900); do
+  if [ "$(size "$run/master/recording.pb")" -gt 65536 ] && [ "$(size "$run/slave/recording.pb")" -gt 65536 ]; then
+    started=1
+    break
+  fi
   kill -0 "$script" 2>/dev/null || break
   sleep 0.1
 done
-check "both sides started their run" test $started = 1
-sleep 3
+check "both sides are in their run (recordings past 64 kB)" test $started = 1
+sleep 2
 # The sides' PIDs: the children of the script (soak.sh) or what the driver wrote down.
 pids=$(ps -o pid= --ppid "$script" | tr '\n' ' ')
 echo "$me: SIGINT to the script (PID $script; its children: $pids)"
@@ -105,6 +110,9 @@ for side in master slave; do
   if [ -s "$sj" ]; then
     check "$side: side.json says a signal stopped it" \
       bash -c "grep -q '\"stopped\": {' '$sj'"
+    steps=$(sed -n 's/^  "steps": \([0-9]*\),$/\1/p' "$sj")
+    check "$side: it ran ${steps:-no} steps, stopped before the 60 s end" \
+      awk -v s="${steps:-0}" 'BEGIN { exit !(s > 500 && s < 60000) }'
   fi
 done
 if [ -s "$run/master/side.json" ] && [ -s "$run/slave/side.json" ]; then
