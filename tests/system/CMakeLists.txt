@@ -35,8 +35,11 @@ gtest_discover_tests(test_network_override DISCOVERY_MODE PRE_TEST
 
 # deploy/profiles/*.xml against the QoS the endpoint sets (issue 10): Fast DDS loads the XML.
 add_executable(test_profiles test_profiles.cpp)
-target_link_libraries(test_profiles PRIVATE teleop::transport teleop::config teleop::test_support
-                                            fastrtps GTest::gtest_main teleop::warnings)
+target_link_libraries(test_profiles PRIVATE teleop::runtime teleop::transport teleop::config
+                                            teleop::test_support fastrtps GTest::gtest_main
+                                            teleop::warnings)
+# session.hpp (runtime::endpoint_options, the sides' own wiring) is a private runtime header.
+target_include_directories(test_profiles PRIVATE ${PROJECT_SOURCE_DIR}/common/runtime/src)
 gtest_discover_tests(test_profiles DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS system TIMEOUT 120 RUN_SERIAL TRUE)
 

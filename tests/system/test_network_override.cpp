@@ -4,7 +4,6 @@
 // a bad file exits 2 naming the file and the field, and the session digest covers it: two sides
 // given the same override match, different overrides refuse each other.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -12,6 +11,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "test_env.hpp"
 #include "teleop/core/json.hpp"
 #include "teleop/recording/recording.hpp"
 
@@ -21,7 +21,6 @@ namespace fs = std::filesystem;
 using teleop::json::Json;
 using teleop::testing::CommandResult;
 
-const fs::path kOut = fs::path(TELEOP_BINARY_DIR) / "test-out" / "network_override";
 const std::string kCase1 = TELEOP_SOURCE_DIR "/deploy/scenarios/case1_free_motion.pbtxt";
 const std::string kSim = TELEOP_SIM_BIN;
 
@@ -42,12 +41,7 @@ fs::path write(const fs::path& p, const std::string& text) {
   return p;
 }
 
-fs::path fresh(const std::string& name) {
-  const fs::path d = kOut / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path fresh(const std::string& name) { return teleop::testing::fresh_dir("network_override", name); }
 
 Json metrics(const fs::path& dir) { return teleop::json::read_json_file((dir / "metrics.json").string()); }
 
@@ -68,7 +62,7 @@ const std::string kConstant =
     "  backward { constant { delay_s: 0.05 } }\n"
     "}\n";
 
-int domain(int k) { return static_cast<int>(getpid() % 50) * 4 + 20 + k; }
+int domain(int k) { return teleop::testing::domain_id(k); }
 
 TEST(NetworkOverride, ReplacesTheScenariosBlockInTeleopSim) {
   const fs::path d = fresh("sim");

@@ -1,8 +1,9 @@
 // QoS in one place (issue 10): deploy/profiles/master.xml and slave.xml, loaded by Fast DDS's
 // XMLProfileManager, agree with what the executables set in code. The code's side is not a copy
-// of endpoint.cpp: the test builds the real transport::Endpoint for each side the way
-// teleop-master / teleop-slave do for Case 1 (the deadline and liveliness periods are the safety
-// layer's watchdog ages, config::safety_for), then reads back the QoS of the entities it made:
+// of endpoint.cpp: the test builds the real transport::Endpoint for each side with the options
+// teleop-master / teleop-slave give it (runtime::endpoint_options, common/runtime/src/session.hpp:
+// the incoming link's shim, the safety layer's deadline and liveliness) for Case 1, loopback,
+// then reads back the QoS of the entities it made:
 // the participant's (DomainParticipant::get_qos) and every DataWriter's and DataReader's
 // (get_qos), found through a participant listener (the session writer's publication-matched status
 // and the subscriber's data-on-readers status reach it) once the other side's endpoint is up.
@@ -10,7 +11,6 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <condition_variable>
@@ -30,8 +30,10 @@
 #include <thread>
 #include <vector>
 
+#include "session.hpp"  // common/runtime/src: the sides' endpoint options and digest
 #include "teleop/config/scenario.hpp"
 #include "teleop/transport/endpoint.hpp"
+#include "test_env.hpp"
 
 namespace {
 
@@ -39,31 +41,21 @@ namespace dds = eprosima::fastdds::dds;
 namespace rtps = eprosima::fastdds::rtps;
 namespace xml = eprosima::fastrtps::xmlparser;
 using teleop::transport::Endpoint;
-using teleop::transport::EndpointOptions;
-using teleop::transport::SessionDigest;
-using teleop::transport::Side;
+using teleop::Side;
 
 const std::string kProfiles = TELEOP_SOURCE_DIR "/deploy/profiles/";
 const std::string kCase1 = TELEOP_SOURCE_DIR "/deploy/scenarios/case1_free_motion.pbtxt";
 
-// The options teleop-master / teleop-slave give their endpoint (common/runtime/src/side.cpp).
-EndpointOptions side_options(const teleop::config::Scenario& sc, Side side, int domain) {
-  const bool master = side == Side::kMaster;
-  const teleop::config::DirectionConfig& in = master ? sc.network.backward : sc.network.forward;
-  EndpointOptions eo;
-  eo.domain = domain;
-  eo.side = side;
-  eo.peers = {"127.0.0.1"};
-  eo.interfaces = {"127.0.0.1"};
-  eo.shim.link = in.link;
-  eo.shim.scope = in.all_traffic ? teleop::netem::Scope::kAll : teleop::netem::Scope::kUserData;
-  eo.limits.dof = sc.dof;
-  const teleop::control::SafetyParams safety = teleop::config::safety_for(sc, master);
-  if (safety.enabled) {
-    eo.deadline_in_s = safety.watchdog_age_s;
-    eo.deadline_out_s = teleop::config::safety_for(sc, !master).watchdog_age_s;
-  }
-  return eo;
+// The options teleop-master / teleop-slave give their endpoint, on loopback.
+teleop::runtime::SideOptions side_options(const teleop::config::Scenario& sc, Side side,
+                                          int domain) {
+  teleop::runtime::SideOptions o;
+  o.side = side;
+  o.scenario = sc;
+  o.domain = domain;
+  o.peers = {"127.0.0.1"};
+  o.interfaces = {"127.0.0.1"};
+  return o;
 }
 
 // Collects a participant's writers and readers as the statuses above reach its listener.
@@ -252,19 +244,19 @@ TEST_P(Profiles, XmlAgreesWithTheEndpoint) {
       << kProfiles << me << ".xml";
 
   const teleop::config::Scenario sc = teleop::config::load_scenario(kCase1);
-  const int domain = static_cast<int>(getpid() % 100) * 2 + 20 + (master ? 0 : 1);
-  const SessionDigest digest{me, 2, "aftc", teleop::transport::hash_text(sc.text), sc.name,
-                             "0.1.0", 0};
-  Endpoint mine(side_options(sc, side, domain), digest);
+  const int domain = teleop::testing::domain_id(master ? 0 : 1, 2);
+  const teleop::runtime::SideOptions mine_o = side_options(sc, side, domain);
+  Endpoint mine(teleop::runtime::endpoint_options(mine_o, sc.dof),
+                teleop::runtime::session_digest(mine_o, sc.dof));
   dds::DomainParticipant* p = participant_named(domain, "teleop-" + me);
   ASSERT_NE(p, nullptr);
   Probe probe;
   ASSERT_EQ(p->set_listener(&probe, dds::StatusMask::publication_matched() <<
                                         dds::StatusMask::data_on_readers()),
             ReturnCode_t::RETCODE_OK);
-  SessionDigest other = digest;
-  other.side = peer;
-  Endpoint theirs(side_options(sc, master ? Side::kSlave : Side::kMaster, domain), other);
+  const teleop::runtime::SideOptions theirs_o = side_options(sc, teleop::other(side), domain);
+  Endpoint theirs(teleop::runtime::endpoint_options(theirs_o, sc.dof),
+                  teleop::runtime::session_digest(theirs_o, sc.dof));
   ASSERT_TRUE(probe.wait(2, 1, std::chrono::seconds(20)))
       << "the probe saw " << probe.writers().size() << " writers, " << probe.readers().size()
       << " readers";
