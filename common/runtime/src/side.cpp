@@ -39,8 +39,12 @@ void status_loop(const SideOptions& o, transport::Endpoint& ep, const Live& live
   while (!live.done.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     if (o.quiet || mono_ns() < start_mono) continue;
+    // A peer that leaves once the run's last step is due ends the run as planned: not news.
+    const std::int64_t run_end =
+        start_mono + std::llround(sc.simulation.duration_s / h) * std::llround(h * 1e9);
     if (const transport::PeerGoneNotice g = ep.first_peer_gone();
-        !told_gone && g.reason != transport::PeerGone::kNone) {
+        !told_gone && g.reason != transport::PeerGone::kNone && g.mono_ns < run_end &&
+        !live.done.load()) {
       told_gone = true;
       std::fprintf(stderr, "%s: the %s left at t = %.3f s (%s); holding until it rejoins\n", name,
                    to_string(other(o.side)), static_cast<double>(g.mono_ns - start_mono) * 1e-9,
