@@ -11,7 +11,6 @@
 #include <time.h>
 
 #include <CLI/CLI.hpp>
-#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -21,6 +20,9 @@
 #include <thread>
 #include <vector>
 
+#include "teleop/core/json_writer.hpp"
+#include "teleop/core/quantile.hpp"
+
 namespace {
 
 std::int64_t mono_ns() {
@@ -29,20 +31,9 @@ std::int64_t mono_ns() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
 }
 
-// The q-quantile with the rank rule of the sides' side.json (the ceil(q n)-th smallest).
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const auto k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
-  return v[std::min(v.size() - 1, k > 0 ? k - 1 : 0)];
-}
-
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
-  char b[64];
-  std::snprintf(b, sizeof b, "%.10g", v);
-  return b;
-}
+using teleop::quantile;  // the rank rule of side.json and every other figure
+using teleop::json::number;
+std::string num(double v) { return number(v); }
 
 struct Loop {
   std::vector<double> lateness_us;  // one per period, preallocated
