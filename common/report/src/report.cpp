@@ -366,7 +366,11 @@ Figure one_row_figure(const std::vector<RunInput>& runs, std::string file, std::
 // The two delays of the sample in use, never under one name: its age at use (t - t_send, the
 // paper's dT(t), solid) and its transport delay (t_recv - t_send, thin dashed; optional columns,
 // drawn when every run has them). Under the paper channel they coincide.
-Figure delays_figure(const std::vector<RunInput>& runs, bool with_transport) {
+// A curve whose column holds no number at all (the ground truth is unknown, e.g. under
+// DDS-Security's full protection the shim cannot see the samples) is left out of that run's
+// panel, and the caption says so.
+Figure delays_figure(const std::vector<RunInput>& runs, const std::vector<Trajectory>& trs,
+                     bool with_transport) {
   std::vector<Curve> curves = {
       {"dTm", "dT_m forward, age at use", "lw 1.5 lc rgb '#0072B2'"},
       {"dTs", "dT_s backward, age at use", "lw 1.5 lc rgb '#D55E00'"}};
@@ -374,9 +378,21 @@ Figure delays_figure(const std::vector<RunInput>& runs, bool with_transport) {
     curves.push_back({"dTm_transport", "forward, transport delay", "lw 1 dt 2 lc rgb '#56B4E9'"});
     curves.push_back({"dTs_transport", "backward, transport delay", "lw 1 dt 2 lc rgb '#E69F00'"});
   }
-  return one_row_figure(runs, "delays.png",
-                        "Delays: age at use (solid), transport (dashed)",
-                        "delay [s]", "delays", curves);
+  Figure fig = one_row_figure(runs, "delays.png", "Delays: age at use (solid), transport (dashed)",
+                              "delay [s]", "delays", curves);
+  std::string missing;
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    Panel& p = fig.rows[0].panels[r];
+    std::vector<Curve> kept;
+    for (const Curve& c : p.curves)
+      if (trs[r].stats_of(c.column).has_finite()) kept.push_back(c);
+    if (kept.size() < p.curves.size()) missing += (missing.empty() ? "" : ", ") + run_label(runs[r], r);
+    p.curves = kept;
+    p.present = !kept.empty();
+  }
+  if (!missing.empty())
+    fig.caption += " (" + missing + ": no ground-truth delay where the shim could not read the samples, e.g. under DDS-Security's full protection)";
+  return fig;
 }
 
 // The safety layer's mode per side, for runs where it ever left plain control.
@@ -776,7 +792,7 @@ ReportResult write_report(const std::vector<RunInput>& runs, const std::string& 
   for (const Trajectory& tr : trs)
     all_have_transport = all_have_transport && tr.index.count("dTm_transport") != 0 &&
                          tr.index.count("dTs_transport") != 0;
-  figs.push_back(delays_figure(runs, all_have_transport));
+  figs.push_back(delays_figure(runs, trs, all_have_transport));
   bool all_have_mode = true, any_hold = false;
   for (const Trajectory& tr : trs) {
     all_have_mode = all_have_mode && tr.index.count("mode_m") != 0 && tr.index.count("mode_s") != 0;
