@@ -63,7 +63,7 @@ std::int64_t now_ns() { return teleop::realtime_ns(); }
 
 // Domains of this process (parallel test processes get other ones).
 int pair_domain() { return teleop::testing::domain_id(0, 2); }
-int wire_domain() { return pair_domain() + 40; }
+int wire_domain() { return teleop::testing::domain_id(1, 2); }
 
 // ---------------------------------------------------------------------------------------------
 // Credentials: two unrelated PKIs made by the script, in the build tree.
