@@ -410,7 +410,10 @@ TEST(Endpoint, FuzzedSamplesFromThePinnedWriterNeverReachTheControllerInvalid) {
     if (!ep.inbox().read(s)) continue;
     ++delivered;
     // Every check, by hand: right dof, finite, in range, newer, within the clock.
-    bool ok = s.dof == 2 && (delivered == 1 || s.seq > last) && s.seq <= 100'000 + 60'000 &&
+    // The seq bound as of now (it only grows, so it bounds the one at receipt from above).
+    const auto bound = static_cast<std::uint64_t>(
+        max_plausible_seq(mono_ns(), mono - 100'000'000'000LL, 1'000'000, o.limits.max_future_ns));
+    bool ok = s.dof == 2 && (delivered == 1 || s.seq > last) && s.seq <= bound &&
               std::llabs(s.t_recv_ns - s.t_send_ns) <= o.limits.max_age_ns;
     for (int j = 0; j < 2; ++j) {
       ok = ok && std::isfinite(s.q[j]) && std::abs(s.q[j]) <= o.limits.max_abs_q_rad &&
