@@ -1,43 +1,59 @@
-# One image for both sides (DESIGN.md section 11): Debian 12, the project's bootstrap (the Debian
-# packages of DESIGN.md section 3, installed with apt-get; nothing else is downloaded), the build.
-# Build context: the repository root (docker-compose.yml beside this file sets it), e.g.
+# Two stages (DESIGN.md section 11, docs/compose.md), Debian 12 both:
+#   build    compilers, headers, fastddsgen and its JRE (deploy/bootstrap.sh --only build), and
+#            the build of teleop-master, teleop-slave and the tools (no tests);
+#   runtime  only what those need at run time: the Fast DDS and protobuf libraries, gnuplot for
+#            teleop-report's figures, the binaries, the scenarios and the profiles.
+# Build context: the repository root (.dockerignore there keeps build/, out/ and .git out):
 #   docker build -f deploy/docker/Dockerfile -t teleop:local .
-# Run one side (the same entry points and arguments as deploy/netns/run-pair.sh):
-#   docker run --rm teleop:local teleop-master --scenario deploy/scenarios/case1_free_motion.pbtxt \
-#       --peer SLAVE_IP --interface MY_IP --domain 42 --out out/compose/master
-FROM debian:bookworm
-
+# Layer order for the cache: the package layer depends only on deploy/bootstrap.sh, the build
+# only on the sources it compiles; scenarios, profiles and the entry point come last.
+# debian:bookworm where no registry is reachable: deploy/docker/engine.sh makes it locally.
+FROM debian:bookworm AS build
 ENV DEBIAN_FRONTEND=noninteractive
 WORKDIR /opt/teleop
-
-# The bootstrap alone first, so that the package layer is cached across source changes.
 COPY deploy/bootstrap.sh deploy/bootstrap.sh
-RUN bash deploy/bootstrap.sh && rm -rf /var/lib/apt/lists/*
-
-# The sources only (not build/, out/ or .git of the build context): the top level is fixed by
-# the design card (DESIGN.md section 2). tests/ is left out: the tests are not built here.
-COPY CMakeLists.txt Makefile README.md ./
+RUN bash deploy/bootstrap.sh --only build && rm -rf /var/lib/apt/lists/*
+COPY CMakeLists.txt ./
 COPY cmake cmake
 COPY idl idl
-COPY common common
 COPY netem netem
+COPY common common
 COPY master master
 COPY slave slave
-COPY deploy deploy
+RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DTELEOP_BUILD_TESTS=OFF \
+      -DTELEOP_BUILD_BENCH=OFF >/dev/null \
+ && cmake --build build -j"$(nproc)" --target teleop-master teleop-slave teleop-report \
+      teleop-sim teleop-bounds teleop-compare \
+ && mkdir -p /opt/dist/master /opt/dist/slave /opt/dist/common/tools \
+ && cp build/master/teleop-master /opt/dist/master/ \
+ && cp build/slave/teleop-slave /opt/dist/slave/ \
+ && cp build/common/tools/teleop-report build/common/tools/teleop-sim \
+       build/common/tools/teleop-bounds build/common/tools/teleop-compare /opt/dist/common/tools/ \
+ && strip --strip-unneeded /opt/dist/master/* /opt/dist/slave/* /opt/dist/common/tools/*
 
-RUN cmake -S . -B build -DTELEOP_BUILD_TESTS=OFF \
- && cmake --build build -j"$(nproc)" \
- && ln -s /opt/teleop/build/master/teleop-master /usr/local/bin/teleop-master \
- && ln -s /opt/teleop/build/slave/teleop-slave /usr/local/bin/teleop-slave \
- && for t in teleop-sim teleop-report teleop-bounds teleop-compare; do \
-      if [ -x "build/common/tools/$t" ]; then ln -s "/opt/teleop/build/common/tools/$t" "/usr/local/bin/$t"; fi; \
+FROM debian:bookworm AS runtime
+ENV DEBIAN_FRONTEND=noninteractive
+# libfastrtps2.9 brings libfastcdr1, libfoonathan-memory, libtinyxml2 and libssl3.
+RUN apt-get update -qq \
+ && apt-get install -y -qq --no-install-recommends libfastrtps2.9 libprotobuf32 gnuplot-nox \
+      >/dev/null \
+ && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb
+WORKDIR /opt/teleop
+# The same paths as a host build (build/master/teleop-master, ...), and on PATH.
+COPY --from=build /opt/dist/ build/
+RUN for b in build/master/teleop-master build/slave/teleop-slave build/common/tools/*; do \
+      if ldd "$b" | grep 'not found'; then echo "$b: a library is missing" >&2; exit 1; fi; \
+      ln -s "/opt/teleop/$b" "/usr/local/bin/$(basename "$b")"; \
     done \
- && mkdir -p out
-
-# Outputs go under /opt/teleop/out (docker-compose.yml mounts the repository's out/ there).
+ && mkdir -p out && chmod 1777 out
+COPY deploy/profiles deploy/profiles
+COPY deploy/scenarios deploy/scenarios
+COPY deploy/docker/entrypoint.sh /usr/local/bin/teleop-entrypoint
+# Outputs go under /opt/teleop/out (docker-compose.yml mounts a host directory there).
 VOLUME ["/opt/teleop/out"]
 # The sides talk Fast DDS over UDPv4 with unicast discovery (--peer): the RTPS well-known ports
 # of domain D are 7400 + 250 D + {0, 1, 10 + 2 p, 11 + 2 p} for participant p (not published:
 # the two containers share a bridge network).
 STOPSIGNAL SIGTERM
+ENTRYPOINT ["teleop-entrypoint"]
 CMD ["teleop-master", "--help"]

@@ -1,16 +1,31 @@
-# Master and slave as two containers on one bridge network (DESIGN.md section 11): the two-host
-# setup with fixed addresses, running the same entry points with the same arguments as
-# deploy/netns/run-pair.sh (which CI runs, since no Docker engine runs there; CI only checks this
-# file with `docker-compose -f deploy/docker/docker-compose.yml config`).
+# Master and slave as two containers on one internal bridge network (DESIGN.md section 11,
+# docs/compose.md): the two-host setup with fixed addresses, the same entry points and arguments
+# as deploy/netns/run-pair.sh. `make compose-demo` (deploy/compose-demo.sh) runs all of it:
 #
-#   docker-compose -f deploy/docker/docker-compose.yml up --build
-#   TELEOP_SCENARIO=deploy/scenarios/case2_human_operator.pbtxt docker-compose -f ... up
-#   build/common/tools/teleop-report out/compose --out out/compose-report
+#   deploy/docker/engine.sh                                   # an engine and debian:bookworm
+#   docker-compose -f deploy/docker/docker-compose.yml build
+#   TELEOP_UID=$(id -u) TELEOP_GID=$(id -g) docker-compose -f deploy/docker/docker-compose.yml up
+#   docker-compose -f deploy/docker/docker-compose.yml run --rm report
+#   docker-compose -f deploy/docker/docker-compose.yml down
 #
-# Outputs: the repository's out/compose/master and out/compose/slave (recording.pb, metrics.json,
-# side.json, packets_in.csv). Variables: TELEOP_SCENARIO (a path inside the repository, default
-# Case 1), TELEOP_DOMAIN (DDS domain, default 42).
-version: "3.8"
+# Also with `docker compose` (v2): the file is the Compose Specification (no `version:`).
+# Override files: docker-compose.rt.yml (a real-time budget for each service where the engine has
+# one to give: SCHED_FIFO on cgroup v1 hosts with real-time group scheduling; docs/compose.md),
+# docker-compose.secure.yml (DDS-Security).
+#
+# Outputs: OUT/RUN/run/master and OUT/RUN/run/slave (recording.pb, metrics.json, side.json,
+# packets_in.csv), OUT/RUN/report after `run report` (report.md, figures, merged metrics.json). Variables (all optional):
+#   TELEOP_SCENARIO  a path under deploy/scenarios (default Case 1)
+#   TELEOP_DOMAIN    the DDS domain (default 42)
+#   TELEOP_UID, TELEOP_GID  the user the sides write their files as (default 0: root)
+#   TELEOP_OUT_DIR   the host directory mounted as out/ (default the repository's out/)
+#   TELEOP_RUN       the run's directory under it (default compose)
+#   TELEOP_NET       the network's first three octets (default 172.28.77: .2 master, .3 slave)
+#   TELEOP_EXTRA_ARGS  more arguments for both sides, e.g. "--duration 20"
+#
+# No `ulimits`: an engine that cannot raise RLIMIT_RTPRIO / RLIMIT_MEMLOCK (root without
+# CAP_SYS_RESOURCE, as on the build machines) refuses to start a container that asks for more
+# than its own hard limits. CAP_SYS_NICE and CAP_IPC_LOCK exempt the sides from both limits.
 
 x-side: &side
   build:
@@ -19,14 +34,16 @@ x-side: &side
   image: teleop:local
   working_dir: /opt/teleop
   volumes:
-    - ../../out:/opt/teleop/out
+    - ${TELEOP_OUT_DIR:-../../out}:/opt/teleop/out
+    - ../scenarios:/opt/teleop/deploy/scenarios:ro
   # SCHED_FIFO and mlockall for the 1 kHz control thread (a failure is only a warning).
   cap_add:
     - SYS_NICE
     - IPC_LOCK
-  ulimits:
-    rtprio: 99
-    memlock: -1
+  environment:
+    TELEOP_UID: ${TELEOP_UID:-0}
+    TELEOP_GID: ${TELEOP_GID:-0}
+    TELEOP_EXTRA_ARGS: ${TELEOP_EXTRA_ARGS:-}
   stop_signal: SIGTERM
   stop_grace_period: 10s
   restart: "no"
@@ -42,14 +59,14 @@ services:
       - --domain
       - "${TELEOP_DOMAIN:-42}"
       - --peer
-      - 172.28.77.3
+      - ${TELEOP_NET:-172.28.77}.3
       - --interface
-      - 172.28.77.2
+      - ${TELEOP_NET:-172.28.77}.2
       - --out
-      - out/compose/master
+      - out/${TELEOP_RUN:-compose}/run/master
     networks:
       teleop:
-        ipv4_address: 172.28.77.2
+        ipv4_address: ${TELEOP_NET:-172.28.77}.2
 
   slave:
     <<: *side
@@ -61,19 +78,41 @@ services:
       - --domain
       - "${TELEOP_DOMAIN:-42}"
       - --peer
-      - 172.28.77.2
+      - ${TELEOP_NET:-172.28.77}.2
       - --interface
-      - 172.28.77.3
+      - ${TELEOP_NET:-172.28.77}.3
       - --out
-      - out/compose/slave
+      - out/${TELEOP_RUN:-compose}/run/slave
     networks:
       teleop:
-        ipv4_address: 172.28.77.3
+        ipv4_address: ${TELEOP_NET:-172.28.77}.3
+
+  # The merged report of a run (figures and report.md), not started by `up`:
+  #   docker-compose -f deploy/docker/docker-compose.yml run --rm report
+  report:
+    image: teleop:local
+    profiles: [report]
+    working_dir: /opt/teleop
+    network_mode: none
+    volumes:
+      - ${TELEOP_OUT_DIR:-../../out}:/opt/teleop/out
+    environment:
+      TELEOP_UID: ${TELEOP_UID:-0}
+      TELEOP_GID: ${TELEOP_GID:-0}
+    command:
+      - teleop-report
+      - out/${TELEOP_RUN:-compose}/run
+      - --out
+      - out/${TELEOP_RUN:-compose}/report
+      - --title
+      - master and slave in two containers on a compose bridge, over Fast DDS through the netem shim
 
 networks:
   teleop:
     driver: bridge
+    # The containers reach each other and nothing else: no gateway to the outside.
+    internal: true
     ipam:
       driver: default
       config:
-        - subnet: 172.28.77.0/24
+        - subnet: ${TELEOP_NET:-172.28.77}.0/24
