@@ -5,7 +5,7 @@ JOBS ?= $(shell nproc)
 MAKEFLAGS += --no-print-directory
 CTEST_ARGS ?=
 
-.PHONY: all bootstrap configure build test demo bench stress soak format clean
+.PHONY: all bootstrap configure build test demo compose-demo bench stress soak format clean
 
 SOAK_MINUTES ?= 10
 
@@ -25,6 +25,11 @@ test: build
 
 demo: build
 	@bash deploy/demo.sh $(BUILD_DIR)
+
+# Master and slave as two containers on an internal compose bridge (docs/compose.md): no host
+# build; deploy/docker/engine.sh installs and starts what the containers need.
+compose-demo:
+	@bash deploy/compose-demo.sh
 
 bench: build
 	@bash tests/bench/run.sh $(BUILD_DIR)
