@@ -3,7 +3,12 @@
 # engine needed for `config`) and describes the two-host setup: services master and slave on one
 # bridge network with a fixed subnet and static addresses, each side's --interface its own address
 # and --peer the other's, the same entry points as deploy/netns/run-pair.sh, out/ mounted, and the
-# scenario selectable through TELEOP_SCENARIO (default Case 1).
+# scenario selectable through TELEOP_SCENARIO (default Case 1); the network internal (no way
+# out); no `ulimits` (an engine that cannot raise RLIMIT_RTPRIO refuses to start such a
+# container: issue 11) but CAP_SYS_NICE and CAP_IPC_LOCK on both sides; and the override files
+# beside it valid: docker-compose.rt.yml (cpu_rt_runtime for both sides) and
+# docker-compose.secure.yml (each side mounts only its own credentials, read-only).
+# `config` cannot see whether the image builds or the pair runs: CTest compose_demo does that.
 #
 #   tests/system/check_compose.sh COMPOSE_FILE
 #
@@ -19,7 +24,9 @@ fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 # A variable set in the caller's environment must not change what is checked.
-if ! env -u TELEOP_SCENARIO -u TELEOP_DOMAIN docker-compose -f "$file" config >"$tmp/config.yml" 2>"$tmp/err"; then
+clean_env=(env -u TELEOP_SCENARIO -u TELEOP_DOMAIN -u TELEOP_NET -u TELEOP_RUN -u TELEOP_OUT_DIR
+  -u TELEOP_UID -u TELEOP_GID -u TELEOP_EXTRA_ARGS -u TELEOP_PKI -u TELEOP_RT_RUNTIME_US)
+if ! "${clean_env[@]}" docker-compose -f "$file" config >"$tmp/config.yml" 2>"$tmp/err"; then
   echo "$me: FAILED: docker-compose -f $file config:" >&2
   cat "$tmp/err" >&2
   exit 1
@@ -32,6 +39,11 @@ awk '
   /^networks:/ { in_networks = 1; next }
   in_networks && /subnet:/ { print "subnet " $NF }
   in_networks && /driver: bridge/ { print "bridge" }
+  in_networks && /internal: true/ { print "internal" }
+  in_services && /^    ulimits:/ { print "ulimits " svc }
+  in_services && /^    cap_add:/ { in_caps = 1; next }
+  in_services && /^    [A-Za-z_]/ { in_caps = 0 }
+  in_caps && /^    - / { print "cap " svc " " $2 }
   !in_services { next }
   /^  [A-Za-z0-9_.-]+:$/ { svc = $1; sub(":", "", svc); in_cmd = 0; print "service " svc; next }
   /^    command:/ { in_cmd = 1; next }
@@ -60,6 +72,14 @@ check "service master exists" grep -q '^service master$' "$tmp/facts"
 check "service slave exists" grep -q '^service slave$' "$tmp/facts"
 check "a fixed subnet ($subnet)" test -n "$subnet"
 check "a bridge network" grep -q '^bridge$' "$tmp/facts"
+check "the network is internal (no way out)" grep -q '^internal$' "$tmp/facts"
+check "no ulimits block (the engine may be unable to raise RLIMIT_RTPRIO)" \
+  bash -c "! grep -q '^ulimits ' '$tmp/facts'"
+for svc in master slave; do
+  for cap in SYS_NICE IPC_LOCK; do
+    check "$svc has CAP_$cap" grep -q "^cap $svc $cap\$" "$tmp/facts"
+  done
+done
 check "master has a static IPv4 address ($ip_m)" test -n "$ip_m"
 check "slave has a static IPv4 address ($ip_s)" test -n "$ip_s"
 check "the two addresses differ" test "$ip_m" != "$ip_s"
@@ -99,6 +119,26 @@ if TELEOP_SCENARIO=$alt docker-compose -f "$file" config >"$tmp/alt.yml" 2>"$tmp
 else
   cat "$tmp/err" >&2
   check "docker-compose config with TELEOP_SCENARIO set" false
+fi
+
+# The override files.
+dir=$(dirname "$file")
+if "${clean_env[@]}" docker-compose -f "$file" -f "$dir/docker-compose.rt.yml" config >"$tmp/rt.yml" 2>"$tmp/err"; then
+  n=$(grep -c '^    cpu_rt_runtime: 200000$' "$tmp/rt.yml" || true)
+  check "docker-compose.rt.yml: cpu_rt_runtime 200000 us on both sides" test "$n" -eq 2
+else
+  cat "$tmp/err" >&2
+  check "docker-compose config with docker-compose.rt.yml" false
+fi
+if "${clean_env[@]}" TELEOP_PKI=/pki docker-compose -f "$file" -f "$dir/docker-compose.secure.yml" config >"$tmp/sec.yml" 2>"$tmp/err"; then
+  mounts=$(awk '/^  [a-z]+:$/ { s = $1 } /\/pki\/hosts\// { print s, $2 }' "$tmp/sec.yml" | tr '\n' ' ')
+  check "docker-compose.secure.yml: each side mounts only its own credentials, read-only ($mounts)" \
+    test "$mounts" = "master: /pki/hosts/master:/run/teleop/pki:ro slave: /pki/hosts/slave:/run/teleop/pki:ro "
+  n=$(grep -c 'TELEOP_SECURITY_DIR: /run/teleop/pki' "$tmp/sec.yml" || true)
+  check "docker-compose.secure.yml: both sides run with --security-dir" test "$n" -eq 2
+else
+  cat "$tmp/err" >&2
+  check "docker-compose config with docker-compose.secure.yml" false
 fi
 
 if [ $fail -ne 0 ]; then

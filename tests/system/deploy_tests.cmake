@@ -10,6 +10,12 @@
 #   It runs alone (RUN_SERIAL): two 1 kHz loops already fill this 2-core machine.
 # netns_two_hosts_secured: the same with DDS-Security (NETNS_SECURED=1: make-pki.sh credentials,
 #   --security-dir on both sides).
+# compose_demo (issue 11): deploy/compose-demo.sh builds the image (layer cache: seconds when
+#   nothing changed, the compile when the sources did, the package layer once), runs master and
+#   slave as two containers on an internal bridge for 20 s and teleop-report in a container;
+#   bounded, rms_error_late_rad, delay_est_error_ms p99, datagrams and interface counters, the
+#   files' owner, nothing left. Root or a running engine: skips (77) with the reason otherwise.
+#   An engine it started is stopped at its end. Alone (RUN_SERIAL), as the netns pair.
 add_test(NAME compose_config_valid
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_compose.sh
           ${PROJECT_SOURCE_DIR}/deploy/docker/docker-compose.yml)
@@ -48,3 +54,8 @@ foreach(kind lib soak)
     LABELS system TIMEOUT 180 RUN_SERIAL TRUE
     REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>;$<TARGET_FILE:teleop-report>")
 endforeach()
+
+add_test(NAME compose_demo
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compose_demo_test.sh ${CMAKE_CURRENT_BINARY_DIR}/compose_demo)
+set_tests_properties(compose_demo PROPERTIES
+  LABELS "system;docker" TIMEOUT 2400 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
