@@ -18,6 +18,8 @@
 #                  container mounting only its own hosts/SIDE directory, read-only
 #   --duration S   both sides' --duration (default: the scenario's, 30 s)
 #   --no-report    skip teleop-report (the kill faults skip it: a killed side's half is short)
+#   --no-rt        leave docker-compose.rt.yml out even where it would give SCHED_FIFO (to see
+#                  the sides without it)
 #
 # Environment: TELEOP_SCENARIO (default deploy/scenarios/case1_free_motion.pbtxt),
 # TELEOP_NET (default 172.28.77), COMPOSE_PROJECT_NAME (default teleop), RUN_TIMEOUT (seconds,
@@ -42,6 +44,7 @@ fault=
 secured=0
 duration=
 report=1
+use_rt=1
 while [ $# -gt 0 ]; do
   case $1 in
     --out) out=${2:?--out DIR}; shift 2 ;;
@@ -49,7 +52,8 @@ while [ $# -gt 0 ]; do
     --secured) secured=1; shift ;;
     --duration) duration=${2:?--duration S}; shift 2 ;;
     --no-report) report=0; shift ;;
-    -h|--help) sed -n '2,33p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --no-rt) use_rt=0; shift ;;
+    -h|--help) sed -n '2,35p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "$me: unknown argument $1 (--help)" >&2; exit 2 ;;
   esac
 done
@@ -113,9 +117,13 @@ probe=$(bash deploy/docker/engine.sh rt-probe)
 case $probe in
   plain) rt="SCHED_FIFO available (CAP_SYS_NICE)" ;;
   rt-runtime*)
+    if [ $use_rt -eq 0 ]; then
+      rt="SCHED_FIFO would need cpu_rt_runtime ${probe#rt-runtime } (docker-compose.rt.yml), left out (--no-rt)"
+    else
     export TELEOP_RT_RUNTIME_US=${probe#rt-runtime }
     files+=(-f deploy/docker/docker-compose.rt.yml)
-    rt="SCHED_FIFO available with cpu_rt_runtime ${TELEOP_RT_RUNTIME_US} us per service (docker-compose.rt.yml)" ;;
+    rt="SCHED_FIFO available with cpu_rt_runtime ${TELEOP_RT_RUNTIME_US} us per service (docker-compose.rt.yml)"
+    fi ;;
   *) rt="SCHED_FIFO NOT available in the containers here (${probe#none: }); the sides run SCHED_OTHER" ;;
 esac
 echo "$me: $rt"
@@ -321,6 +329,10 @@ counter() {
   echo "build_s=$build_s"
 } >"$run/bridge.txt"
 echo "$me: exits: master $code_m, slave $code_s; ${sched[*]}"
+for side in master slave; do
+  w=$(grep -h -m1 -E 'SCHED_FIFO not available|mlockall failed' "$run/$side.log" || true)
+  if [ -n "$w" ]; then echo "$me: $w"; fi
+done
 echo "$me: across the bridge: master eth sent $(counter master_eth_tx) / received" \
   "$(counter master_eth_rx) packets, slave eth sent $(counter slave_eth_tx) / received" \
   "$(counter slave_eth_rx); loopback: master $(counter master_lo_tx), slave $(counter slave_lo_tx)" \
