@@ -246,7 +246,9 @@ look_rt
 if [ $secured -eq 1 ]; then
   for side in master slave; do
     if [ $side = master ]; then cid=$cid_m; else cid=$cid_s; fi
-    echo "$side: $(docker exec "$cid" ls /run/teleop/pki | tr '\n' ' ')" >>"$run/credentials.txt"
+    ro=writable
+    if ! docker exec "$cid" sh -c 'touch /run/teleop/pki/.w' 2>/dev/null; then ro=read-only; fi
+    echo "$side: /run/teleop/pki ($ro): $(docker exec "$cid" ls /run/teleop/pki | tr '\n' ' ')" >>"$run/credentials.txt"
   done
   echo "$me: credentials seen in the containers: $(tr '\n' ';' <"$run/credentials.txt")"
 fi

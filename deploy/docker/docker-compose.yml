@@ -105,7 +105,7 @@ services:
       - --out
       - out/${TELEOP_RUN:-compose}/report
       - --title
-      - master and slave in two containers on a compose bridge, over Fast DDS through the netem shim
+      - master and slave in two containers (docker-compose)
 
 networks:
   teleop:

@@ -16,6 +16,9 @@
 #   bounded, rms_error_late_rad, delay_est_error_ms p99, datagrams and interface counters, the
 #   files' owner, nothing left. Root or a running engine: skips (77) with the reason otherwise.
 #   An engine it started is stopped at its end. Alone (RUN_SERIAL), as the netns pair.
+# compose_faults: the same pair, 20 s, with docker kill -s KILL of the slave's container at
+#   t = 5 s and its restart (the master holds, the slave rejoins), then a 4 s partition of the
+#   slave (docker network disconnect / connect: both hold and resume).
 add_test(NAME compose_config_valid
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_compose.sh
           ${PROJECT_SOURCE_DIR}/deploy/docker/docker-compose.yml)
@@ -58,4 +61,8 @@ endforeach()
 add_test(NAME compose_demo
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compose_demo_test.sh ${CMAKE_CURRENT_BINARY_DIR}/compose_demo)
 set_tests_properties(compose_demo PROPERTIES
+  LABELS "system;docker" TIMEOUT 2400 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+add_test(NAME compose_faults
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compose_faults_test.sh ${CMAKE_CURRENT_BINARY_DIR}/compose_faults)
+set_tests_properties(compose_faults PROPERTIES
   LABELS "system;docker" TIMEOUT 2400 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
