@@ -17,7 +17,7 @@
 #   --secured      DDS-Security: credentials from deploy/security/make-pki.sh in DIR/pki, each
 #                  container mounting only its own hosts/SIDE directory, read-only
 #   --duration S   both sides' --duration (default: the scenario's, 30 s)
-#   --no-report    skip teleop-report (the kill faults skip it: a killed side's half is short)
+#   --no-report    skip teleop-report (after a kill it reports what the killed side recorded)
 #   --no-rt        leave docker-compose.rt.yml out even where it would give SCHED_FIFO (to see
 #                  the sides without it)
 #
@@ -61,7 +61,6 @@ case $fault in
   ''|kill-slave|kill-master|partition-slave|partition-master) ;;
   *) echo "$me: --fault $fault: kill-slave, kill-master, partition-slave or partition-master" >&2; exit 2 ;;
 esac
-case $fault in kill-*) report=0 ;; esac
 
 # The invoking user: the files are theirs.
 uid=$(id -u)
@@ -253,39 +252,55 @@ if [ $secured -eq 1 ]; then
   echo "$me: credentials seen in the containers: $(tr '\n' ';' <"$run/credentials.txt")"
 fi
 
-# 6. The fault.
+# 6. The fault. Its times on the run's clock: the wall-clock time minus the run's start, which
+# the first status line of a side gives (its docker timestamp minus the t it shows).
+t0=
+run_start() {  # run_start CONTAINER: the wall-clock time of the run's t = 0
+  local line ts t
+  line=$(docker logs -t "$1" 2>&1 | grep -m1 -E ' t= *[0-9.]+/' || true)
+  [ -n "$line" ] || return 1
+  ts=$(date -d "${line%% *}" +%s.%N) || return 1
+  t=$(echo "$line" | sed -E 's/.* t= *([0-9.]+)\/.*/\1/')
+  awk -v ts="$ts" -v t="$t" 'BEGIN { printf "%.3f", ts - t }'
+}
+at() { awk -v w="$1" -v z="$t0" 'BEGIN { if (z == "") print "?"; else printf "%.2f", w - z }'; }
+now() { date +%s.%N; }
 fault_note=
 case $fault in
   kill-*)
     victim=${fault#kill-}
     if [ "$victim" = slave ]; then cv=$cid_s; cs=$cid_m; survivor=master; else cv=$cid_m; cs=$cid_s; survivor=slave; fi
     wait_t "$cv" 5 || true
-    t_kill=$(t_of "$cv")
+    t0=$(run_start "$cs" || true)
+    w=$(now)
     docker kill -s KILL "$cv" >/dev/null
+    t_kill=$(at "$w")
     echo "$me: docker kill -s KILL $victim at t=$t_kill s"
     if wait_text "$cs" 'SAFE HOLD' 30; then
       echo "$me: the $survivor holds: $(docker logs --tail 20 "$cs" 2>&1 | grep 'SAFE HOLD' | tail -n 1)"
     else
       echo "$me: the $survivor did not report SAFE HOLD within 30 s" >&2
     fi
+    w=$(now)
     docker start "$cv" >/dev/null
-    echo "$me: docker start $victim at the $survivor's t=$(t_of "$cs") s (writes $run/$victim-restart1)"
-    fault_note="kill -9 $victim at t=$t_kill s, restarted" ;;
+    t_start_again=$(at "$w")
+    echo "$me: docker start $victim at t=$t_start_again s (its second run writes $run/$victim-restart1)"
+    fault_note="kill -9 $victim at t=$t_kill s, docker start at t=$t_start_again s" ;;
   partition-*)
     victim=${fault#partition-}
-    if [ "$victim" = slave ]; then cv=$cid_s; ip_v=$ip_s; else cv=$cid_m; ip_v=$ip_m; fi
+    if [ "$victim" = slave ]; then cv=$cid_s; cs=$cid_m; ip_v=$ip_s; else cv=$cid_m; cs=$cid_s; ip_v=$ip_m; fi
     wait_t "$cv" 5 || true
-    t_cut=$(t_of "$cv")
+    t0=$(run_start "$cs" || true)
     docker network disconnect "$net" "$cv"
-    w0=$(date +%s.%N)
-    echo "$me: docker network disconnect $net $victim at t=$t_cut s"
+    w0=$(now)
+    echo "$me: docker network disconnect $net $victim at t=$(at "$w0") s"
     sleep 4
-    w1=$(date +%s.%N)
+    w1=$(now)
     docker network connect --ip "$ip_v" "$net" "$cv"
-    w2=$(date +%s.%N)
-    cut=$(awk -v a="$w0" -v b="$w1" -v c="$w2" 'BEGIN { printf "%.1f to %.1f", b - a, c - a }')
-    echo "$me: docker network connect --ip $ip_v $net $victim at t=$(t_of "$cv") s (cut for $cut s: connect took $(awk -v b="$w1" -v c="$w2" 'BEGIN { printf "%.1f", c - b }') s)"
-    fault_note="partition of the $victim from t=$t_cut s for $cut s" ;;
+    w2=$(now)
+    cut=$(awk -v a="$w0" -v c="$w2" 'BEGIN { printf "%.2f", c - a }')
+    echo "$me: docker network connect --ip $ip_v $net $victim: connected again at t=$(at "$w2") s (connect took $(awk -v b="$w1" -v c="$w2" 'BEGIN { printf "%.2f", c - b }') s; cut for $cut s)"
+    fault_note="the $victim cut off the bridge from t=$(at "$w0") s to t=$(at "$w2") s ($cut s)" ;;
 esac
 
 # 7. Both sides to their end (bounded).
@@ -381,14 +396,27 @@ for d in "$run"/*-restart*; do
 done
 
 # 8. The report, in a container of the same image (no host build needed).
-if [ $report -eq 1 ] && [ -f "$run/master/side.json" ] && [ -f "$run/slave/side.json" ]; then
+if [ $report -eq 1 ] && [ -f "$run/master/recording.pb" ] && [ -f "$run/slave/recording.pb" ]; then
   if dc run --rm report >"$out/report.log" 2>&1; then
     metrics=$(ls "$out"/report/*-networked/metrics.json 2>/dev/null | head -n 1)
     if [ -n "$metrics" ]; then
       line="bounded $(sed -n 's/.*"bounded": *\([a-z]*\).*/\1/p' "$metrics" | head -n 1), rms_error_late_rad $(json_num "$metrics" rms_error_late_rad), delay_est_error_ms p99 $(json_sub "$metrics" delay_est_error_ms p99), deadline misses master $(json_num "$run/master/side.json" deadline_miss_ratio) slave $(json_num "$run/slave/side.json" deadline_miss_ratio), slave shim datagrams $(json_sub "$run/slave/side.json" shim datagrams), master $(json_sub "$run/master/side.json" shim datagrams)"
-      echo "$me: merged: $line" | tee -a "$out/summary.txt"
+      case $fault in
+        kill-*) echo "$me: merged (partial: the ${fault#kill-}'s half ends at the kill; its second run is $run/${fault#kill-}-restart1): $line" | tee -a "$out/summary.txt" ;;
+        *) echo "$me: merged: $line" | tee -a "$out/summary.txt" ;;
+      esac
     fi
     echo "$me: report in $out/report/report.md (figures $out/report/*.png; metrics ${metrics:-none})"
+    traj=$(ls "$out"/report/*-networked/trajectory.csv 2>/dev/null | head -n 1)
+    if [ -n "$fault" ] && [ -n "$traj" ]; then
+      # The safety layer's modes, every 10 ms of the merged trajectory: 0 control, 1 hold, 2 resuming.
+      modes=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) { if ($i == "mode_m") a = i; if ($i == "mode_s") b = i }; next }
+        NR == 2 { pm = $a; ps = $b; next }
+        $a != "" && $a != pm { printf "master %s->%s at t=%.2f; ", pm, $a, $1; pm = $a }
+        $b != "" && $b != ps { printf "slave %s->%s at t=%.2f; ", ps, $b, $1; ps = $b }' "$traj")
+      echo "$me: modes (0 control, 1 hold, 2 resuming; every 10 ms): ${modes:-none changed}" | tee -a "$out/summary.txt"
+    fi
+    grep -h 'unfinished' "$out/report.log" | sed "s/^/$me: /" | tee -a "$out/summary.txt" || true
   else
     tail -n 10 "$out/report.log" >&2
     echo "$me: FAILED: teleop-report (log $out/report.log)" >&2
