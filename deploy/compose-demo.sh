@@ -95,7 +95,9 @@ if [ $rc -ne 0 ]; then
   if [ $rc -eq 77 ]; then echo "$me: no Docker engine here (above); nothing was run" >&2; fi
   exit "$rc"
 fi
-dc() { docker-compose "${files[@]}" "$@"; }
+# Compose v1 (Debian 12's docker-compose) or, where only that is installed, v2 (`docker compose`).
+if command -v docker-compose >/dev/null 2>&1; then compose=(docker-compose); else compose=(docker compose); fi
+dc() { "${compose[@]}" "${files[@]}" "$@"; }
 
 # 2. The image (the layer cache makes an unchanged tree a matter of seconds).
 t0=$(date +%s)

@@ -83,7 +83,9 @@ if [ "$(id -u)" -ne 0 ]; then root=0; fi
 # 1. The packages.
 missing=()
 command -v dockerd >/dev/null 2>&1 || missing+=(docker.io)
-command -v docker-compose >/dev/null 2>&1 || missing+=(docker-compose)
+if ! command -v docker-compose >/dev/null 2>&1 && ! docker compose version >/dev/null 2>&1; then
+  missing+=(docker-compose)
+fi
 command -v debootstrap >/dev/null 2>&1 || missing+=(debootstrap)
 if [ ${#missing[@]} -gt 0 ]; then
   if [ $root -eq 0 ] && ! command -v docker >/dev/null 2>&1; then
