@@ -1,4 +1,4 @@
-# DDS-Security for the compose pair (deploy/security/README.md): each container mounts only its
+# DDS-Security for the compose pair (docs/security.md): each container mounts only its
 # own host directory of deploy/security/make-pki.sh's output, read-only, and the entry point
 # passes --security-dir to the side.
 #
