@@ -166,6 +166,9 @@ trap 'echo "$me: terminated" >&2; exit 143' TERM
 # 5. Up, detached; then watch.
 if ! dc up -d --no-build >"$run/up.log" 2>&1; then
   cat "$run/up.log" >&2
+  if grep -q 'rt_runtime_us: invalid argument' "$run/up.log"; then
+    echo "$me: the engine's real-time budget ($(cat /sys/fs/cgroup/cpu/docker/cpu.rt_runtime_us 2>/dev/null) us) is taken by other containers (docker ps); or run with --no-rt" >&2
+  fi
   echo "$me: FAILED: docker-compose up" >&2
   exit 1
 fi
@@ -359,8 +362,8 @@ echo "$me: across the bridge: master eth sent $(counter master_eth_tx) / receive
 rm -f "$run/counters.txt"
 
 # One side's figure: the first number after "KEY": (flat, or the first of a one-line object).
-json_num() { sed -n "s/.*\"$2\": *{\{0,1\}[^0-9-]*\(-\{0,1\}[0-9][0-9.eE+-]*\).*/\1/p" "$1" 2>/dev/null | head -n 1; }
-json_sub() { sed -n "s/.*\"$2\": *{[^}]*\"$3\": *\(-\{0,1\}[0-9][0-9.eE+-]*\).*/\1/p" "$1" 2>/dev/null | head -n 1; }
+json_num() { sed -n "s/.*\"$2\": *{\{0,1\}[^0-9-]*\(-\{0,1\}[0-9][0-9.eE+-]*\).*/\1/p" "$1" 2>/dev/null | head -n 1 || true; }
+json_sub() { sed -n "s/.*\"$2\": *{[^}]*\"$3\": *\(-\{0,1\}[0-9][0-9.eE+-]*\).*/\1/p" "$1" 2>/dev/null | head -n 1 || true; }
 side_line() {  # side_line DIR: the side's own figures
   local sj=$1/side.json
   [ -f "$sj" ] || { echo "$(basename "$1"): no side.json"; return; }

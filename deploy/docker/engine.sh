@@ -24,7 +24,9 @@
 # 1: another failure (the base image could not be made).
 #
 # rt-probe prints one line: `plain` (SCHED_FIFO works with CAP_SYS_NICE alone), `rt-runtime N`
-# (it works once the container is given cpu_rt_runtime N), or `none: REASON`.
+# (it works once the container is given a cpu_rt_runtime; N is what each service asks for,
+# $TELEOP_RT_RUNTIME_US, default 200000: two services take 400000 of the parent's 500000, so
+# one compose pair at a time), or `none: REASON`.
 set -euo pipefail
 me=engine
 rt_us=${TELEOP_ENGINE_RT_US:-500000}          # the containers' parent cgroup, per 1 s period
@@ -46,7 +48,9 @@ rt_probe() {
     echo plain
     return
   fi
-  if err=$(docker run --rm --network none --cap-add SYS_NICE --cpu-rt-runtime "$service_rt_us" \
+  # A small budget for the probe: its cgroup may outlive `docker run --rm` for a moment, and the
+  # containers' budgets must fit in the parent's together.
+  if err=$(docker run --rm --network none --cap-add SYS_NICE --cpu-rt-runtime 10000 \
              "$img" chrt -f 1 true 2>&1); then
     echo "rt-runtime $service_rt_us"
     return
