@@ -237,15 +237,17 @@ poller=$!
 # The control thread's scheduling class and the locked memory, once the loop runs.
 sched=()
 look_rt() {
-  local side cid pid cls
+  local side cid pid cls uid_ lck
   for side in master slave; do
     if [ $side = master ]; then cid=$cid_m; else cid=$cid_s; fi
     pid=$(pid_of "$cid")
-    cls=$(ps -L -o cls=,rtprio=,comm= -p "$pid" 2>/dev/null | awk '$3 == "control" { print $1 " " $2 }')
-    sched+=("$side: control thread ${cls:-?} (uid $(awk '/^Uid:/ { print $2 }' "/proc/$pid/status" 2>/dev/null), VmLck $(awk '/^VmLck:/ { print $2 " " $3 }' "/proc/$pid/status" 2>/dev/null))")
+    cls=$(ps -L -o cls=,rtprio=,comm= -p "$pid" 2>/dev/null | awk '$3 == "control" { print $1 " " $2 }' || true)
+    uid_=$(awk '/^Uid:/ { print $2 }' "/proc/$pid/status" 2>/dev/null || true)
+    lck=$(awk '/^VmLck:/ { print $2 " " $3 }' "/proc/$pid/status" 2>/dev/null || true)
+    sched+=("$side: control thread ${cls:-?} (uid ${uid_:-?}, VmLck ${lck:-?})")
   done
 }
-wait_t "$cid_s" 3 || true
+wait_t "$cid_s" 1 || true
 look_rt
 if [ $secured -eq 1 ]; then
   for side in master slave; do
@@ -403,7 +405,7 @@ done
 # 8. The report, in a container of the same image (no host build needed).
 if [ $report -eq 1 ] && [ -f "$run/master/recording.pb" ] && [ -f "$run/slave/recording.pb" ]; then
   if dc run --rm report >"$out/report.log" 2>&1; then
-    metrics=$(ls "$out"/report/*-networked/metrics.json 2>/dev/null | head -n 1)
+    metrics=$(ls "$out"/report/*-networked/metrics.json 2>/dev/null | head -n 1 || true)
     if [ -n "$metrics" ]; then
       line="bounded $(sed -n 's/.*"bounded": *\([a-z]*\).*/\1/p' "$metrics" | head -n 1), rms_error_late_rad $(json_num "$metrics" rms_error_late_rad), delay_est_error_ms p99 $(json_sub "$metrics" delay_est_error_ms p99), deadline misses master $(json_num "$run/master/side.json" deadline_miss_ratio) slave $(json_num "$run/slave/side.json" deadline_miss_ratio), slave shim datagrams $(json_sub "$run/slave/side.json" shim datagrams), master $(json_sub "$run/master/side.json" shim datagrams)"
       case $fault in
@@ -412,7 +414,7 @@ if [ $report -eq 1 ] && [ -f "$run/master/recording.pb" ] && [ -f "$run/slave/re
       esac
     fi
     echo "$me: report in $out/report/report.md (figures $out/report/*.png; metrics ${metrics:-none})"
-    traj=$(ls "$out"/report/*-networked/trajectory.csv 2>/dev/null | head -n 1)
+    traj=$(ls "$out"/report/*-networked/trajectory.csv 2>/dev/null | head -n 1 || true)
     if [ -n "$fault" ] && [ -n "$traj" ]; then
       # The safety layer's modes, every 10 ms of the merged trajectory: 0 control, 1 hold, 2 resuming.
       modes=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) { if ($i == "mode_m") a = i; if ($i == "mode_s") b = i }; next }
