@@ -34,7 +34,7 @@
 # Exit: 0 when both sides exited 0 and the report was made; 77 when no engine can be had here
 # (the reason on stderr); 1 otherwise.
 set -euo pipefail
-me=compose-demo
+me="compose-demo"
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 repo=$(cd "$here/.." && pwd)
 cd "$repo"
