@@ -404,7 +404,7 @@ done
 
 # 8. The report, in a container of the same image (no host build needed).
 if [ $report -eq 1 ] && [ -f "$run/master/recording.pb" ] && [ -f "$run/slave/recording.pb" ]; then
-  if dc run --rm report >"$out/report.log" 2>&1; then
+  if dc run --rm -T report >"$out/report.log" 2>&1; then
     metrics=$(ls "$out"/report/*-networked/metrics.json 2>/dev/null | head -n 1 || true)
     if [ -n "$metrics" ]; then
       line="bounded $(sed -n 's/.*"bounded": *\([a-z]*\).*/\1/p' "$metrics" | head -n 1), rms_error_late_rad $(json_num "$metrics" rms_error_late_rad), delay_est_error_ms p99 $(json_sub "$metrics" delay_est_error_ms p99), deadline misses master $(json_num "$run/master/side.json" deadline_miss_ratio) slave $(json_num "$run/slave/side.json" deadline_miss_ratio), slave shim datagrams $(json_sub "$run/slave/side.json" shim datagrams), master $(json_sub "$run/master/side.json" shim datagrams)"
