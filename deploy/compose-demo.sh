@@ -272,13 +272,24 @@ run_start() {  # run_start CONTAINER: the wall-clock time of the run's t = 0
 }
 at() { awk -v w="$1" -v z="$t0" 'BEGIN { if (z == "") print "?"; else printf "%.2f", w - z }'; }
 now() { date +%s.%N; }
+# until_t T: sleep until the run's clock reads T, from the wall clock (one docker call for t0;
+# polling the status lines instead was late by 15 s once, the engine slow under load).
+until_t() {
+  t0=$(run_start "$cs" || true)
+  if [ -z "$t0" ]; then wait_t "$cv" "$1" || true; return; fi
+  local s
+  s=$(awk -v z="$t0" -v t="$1" -v w="$(now)" 'BEGIN { d = z + t - w; printf "%.3f", (d > 0 ? d : 0) }')
+  if [ "$s" = 0.000 ]; then
+    echo "$me: warning: the fault comes late (t=$(at "$(now)") s, asked for t=$1 s): this script was slowed (a busy machine or engine)" >&2
+  fi
+  sleep "$s"
+}
 fault_note=
 case $fault in
   kill-*)
     victim=${fault#kill-}
     if [ "$victim" = slave ]; then cv=$cid_s; cs=$cid_m; survivor=master; else cv=$cid_m; cs=$cid_s; survivor=slave; fi
-    wait_t "$cv" 5 || true
-    t0=$(run_start "$cs" || true)
+    until_t 5
     w=$(now)
     docker kill -s KILL "$cv" >/dev/null
     t_kill=$(at "$w")
@@ -296,8 +307,7 @@ case $fault in
   partition-*)
     victim=${fault#partition-}
     if [ "$victim" = slave ]; then cv=$cid_s; cs=$cid_m; ip_v=$ip_s; else cv=$cid_m; cs=$cid_s; ip_v=$ip_m; fi
-    wait_t "$cv" 5 || true
-    t0=$(run_start "$cs" || true)
+    until_t 5
     docker network disconnect "$net" "$cv"
     w0=$(now)
     echo "$me: docker network disconnect $net $victim at t=$(at "$w0") s"
