@@ -36,6 +36,7 @@ extra=("$@")
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 repo=$(cd "$here/../.." && pwd)
 source "$repo/deploy/lib/pair.sh"  # pair_start, pair_wait, pair_at_exit; the EXIT/INT/TERM traps
+source "$repo/deploy/lib/netns.sh"  # netns_pair_up, netns_remove
 master_bin=$build/master/teleop-master
 slave_bin=$build/slave/teleop-slave
 for b in "$master_bin" "$slave_bin"; do
@@ -83,67 +84,11 @@ veth_s=vs-$$
 subnet=10.77.$(( (RANDOM % 200) + 20 ))
 ip_m=$subnet.1
 ip_s=$subnet.2
-made_m=0
-made_s=0
-
 # After pair.sh has stopped and reaped both sides (it runs this last, on any exit).
 # shellcheck disable=SC2317  # invoked through pair_at_exit
-remove_namespaces() {
-  local ns p namespaces=()
-  if [ "$made_m" -eq 1 ]; then namespaces+=("$ns_m"); fi
-  if [ "$made_s" -eq 1 ]; then namespaces+=("$ns_s"); fi
-  for ns in "${namespaces[@]}"; do
-    # Anything still running inside our own namespace was started by this script.
-    for p in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$p" 2>/dev/null || true; done
-    ip netns del "$ns" 2>/dev/null || echo "$me: warning: could not delete namespace $ns" >&2
-  done
-}
+remove_namespaces() { netns_remove "${NETNS_MADE[@]}"; }
 pair_at_exit remove_namespaces
-
-make_ns() {
-  local err
-  if err=$(ip netns add "$1" 2>&1); then return 0; fi
-  case $err in
-    *exists*)
-      echo "$me: namespace $1 exists already (left by a killed run? 'ip netns del $1')" >&2
-      exit 1 ;;
-  esac
-  echo "$me: skipped: 'ip netns' does not work here: $err" >&2
-  exit 77
-}
-make_ns "$ns_m"
-made_m=1
-make_ns "$ns_s"
-made_s=1
-
-# The veth ends are created directly inside the namespaces: nothing appears in the host's one.
-ip link add "$veth_m" netns "$ns_m" type veth peer name "$veth_s" netns "$ns_s"
-ip -n "$ns_m" link set lo up
-ip -n "$ns_s" link set lo up
-# IPv4 only on the link: no IPv6 autoconfiguration chatter in the counters (best effort).
-for ns in "$ns_m" "$ns_s"; do
-  ip netns exec "$ns" sysctl -qw net.ipv6.conf.all.disable_ipv6=1 >/dev/null 2>&1 || true
-  ip netns exec "$ns" sysctl -qw net.ipv6.conf.default.disable_ipv6=1 >/dev/null 2>&1 || true
-done
-ip -n "$ns_m" addr add "$ip_m/24" dev "$veth_m"
-ip -n "$ns_s" addr add "$ip_s/24" dev "$veth_s"
-ip -n "$ns_m" link set "$veth_m" up
-ip -n "$ns_s" link set "$veth_s" up
-# The veth pair's carrier comes up asynchronously; wait (bounded) until the peer answers.
-reachable=0
-if command -v ping >/dev/null 2>&1; then
-  for _ in $(seq 20); do
-    if ip netns exec "$ns_m" ping -c 1 -W 1 "$ip_s" >/dev/null 2>&1; then reachable=1; break; fi
-    sleep 0.2
-  done
-else
-  sleep 1  # no ping here; discovery retries anyway
-  reachable=1
-fi
-if [ $reachable -eq 0 ]; then
-  echo "$me: $ns_m ($ip_m) cannot reach $ns_s ($ip_s) across the veth pair" >&2
-  exit 1
-fi
+netns_pair_up "$ns_m" "$veth_m" "$ip_m" "$ns_s" "$veth_s" "$ip_s"
 
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
