@@ -2,9 +2,11 @@
 #include "teleop/netem/link.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <stdexcept>
@@ -215,7 +217,8 @@ void reseed(LinkConfig& link, std::uint64_t seed, std::uint64_t delay_seed) {
 
 std::vector<TraceRow> load_trace(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot open");
+  // libstdc++'s filebuf opens with fopen, which sets errno.
+  if (!in) throw ConfigError(path + ": cannot open (" + std::strerror(errno) + ")");
   std::vector<TraceRow> rows;
   std::string line;
   std::size_t line_number = 0;

@@ -198,7 +198,29 @@ TEST(BadInput, ConfigProblemsExitTwoWithOneLineEach) {
 
   r = run(std::string(TELEOP_SIM_BIN) + " --scenario /nonexistent.pbtxt");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.output.find("/nonexistent.pbtxt: cannot open"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/nonexistent.pbtxt: cannot open the scenario file (No such file or "
+                          "directory)"),
+            std::string::npos)
+      << r.output;
+
+  // A range error names the field as the file writes it; a typo gets the nearest field.
+  text = slurp(kScenarios + "case1_free_motion.pbtxt");
+  text.replace(text.find("channel: PAPER"), 14, "channel: PACKET");
+  text.replace(text.find("forward  { paper_jitter"), 23, "forward { uniform { lo_s: 0.3 hi_s: 0.1 } paper_jiter");
+  std::ofstream(bad) << text;
+  r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + bad.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("has no field named \"paper_jiter\"; did you mean \"paper_jitter\"?"),
+            std::string::npos)
+      << r.output;
+  const std::string typo = " paper_jiter { base_s: 0.4 amplitude_s: 0.3 omega_rad_s: 2 }";
+  text.replace(text.find(typo), typo.size(), "");
+  std::ofstream(bad) << text;
+  r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + bad.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("network.forward.uniform.hi_s = 0.1: must be >= uniform.lo_s = 0.3"),
+            std::string::npos)
+      << r.output;
 
   r = run(std::string(TELEOP_SIM_BIN) + " --scenario x --controller pid");
   EXPECT_EQ(r.exit_code, 2) << r.output;
@@ -306,8 +328,8 @@ TEST(BadInput, NetworkModelsAreRejectedWithExitTwo) {
                         " --out " + (kOut / "bad_network").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   for (const std::string& want :
-       {std::string("network.forward.delay.constant_s = -0.2"),
-        std::string("network.forward.loss.probability = 1.5"),
+       {std::string("network.forward.constant.delay_s = -0.2"),
+        std::string("network.forward.loss.bernoulli = 1.5"),
         std::string("network.backward.duplicate_probability = -0.1"),
         bad_trace.string() + ":4: expected t_send_s,delay_s or t_send_s,drop, got '1.0,oops'"}) {
     EXPECT_NE(r.output.find(want), std::string::npos) << want << "\n" << r.output;

@@ -5,9 +5,11 @@
 #include <google/protobuf/text_format.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "scenario.pb.h"
 
@@ -16,12 +18,89 @@ namespace {
 
 namespace gp = google::protobuf;
 
+// Levenshtein distance: insertions, deletions and substitutions of one character each.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// The candidate nearest to `word` by edit distance, when it is near enough to be a typo of it
+// (at most a third of the word's letters, at least 2); empty otherwise.
+std::string nearest(const std::string& word, const std::vector<std::string>& candidates) {
+  std::string best;
+  std::size_t best_d = std::max<std::size_t>(2, word.size() / 3) + 1;
+  for (const std::string& c : candidates) {
+    const std::size_t d = edit_distance(word, c);
+    if (d < best_d) {
+      best_d = d;
+      best = c;
+    }
+  }
+  return best;
+}
+
+// The text between the n-th pair of double quotes of `message` (n = 0, 1, ...), or empty.
+std::string quoted_part(const std::string& message, int n) {
+  std::size_t a = std::string::npos, b = 0;
+  for (int k = 0; k <= n; ++k) {
+    a = message.find('"', b);
+    if (a == std::string::npos) return "";
+    b = message.find('"', a + 1);
+    if (b == std::string::npos) return "";
+    ++b;
+  }
+  return message.substr(a + 1, b - a - 2);
+}
+
+// "; did you mean "x"?" for the parser's unknown field and unknown enum value errors, from the
+// schema's names by edit distance; empty when nothing is near.
+std::string did_you_mean(const std::string& message) {
+  const gp::Descriptor* scenario = pb::Scenario::descriptor();
+  std::vector<std::string> names;
+  std::string word;
+  if (message.find("has no field named") != std::string::npos) {
+    // Message type "teleop.config.pb.Link" has no field named "unifrom".
+    const gp::Descriptor* type =
+        gp::DescriptorPool::generated_pool()->FindMessageTypeByName(quoted_part(message, 0));
+    word = quoted_part(message, 1);
+    if (type) {
+      for (int k = 0; k < type->field_count(); ++k) names.push_back(type->field(k)->name());
+    }
+  } else if (message.find("Unknown enumeration value") != std::string::npos) {
+    // Unknown enumeration value of "PAKET" for field "channel".
+    word = quoted_part(message, 0);
+    const std::string field = quoted_part(message, 1);
+    const gp::FileDescriptor* file = scenario->file();
+    for (int m = 0; m < file->message_type_count(); ++m) {
+      const gp::FieldDescriptor* f = file->message_type(m)->FindFieldByName(field);
+      if (!f || !f->enum_type()) continue;
+      for (int v = 0; v < f->enum_type()->value_count(); ++v)
+        names.push_back(f->enum_type()->value(v)->name());
+    }
+  }
+  const std::string best = word.empty() ? "" : nearest(word, names);
+  return best.empty() ? "" : "; did you mean \"" + best + "\"?";
+}
+
 class Collector : public gp::io::ErrorCollector {
  public:
   explicit Collector(Problems& problems) : problems_(problems) {}
   void AddError(int line, gp::io::ColumnNumber column, const std::string& message) override {
+    const std::string hint = did_you_mean(message);
+    std::string text = message;
+    if (!hint.empty() && !text.empty() && text.back() == '.') text.pop_back();
     problems_.add("line " + std::to_string(line + 1) + ":" + std::to_string(column + 1), "",
-                  message);
+                  text + hint);
   }
   void AddWarning(int line, gp::io::ColumnNumber column, const std::string& message) override {
     AddError(line, column, message);
@@ -30,6 +109,90 @@ class Collector : public gp::io::ErrorCollector {
  private:
   Problems& problems_;
 };
+
+// The scenario file's names of the fields that the plain structs name otherwise: netem's
+// DelayModelConfig (one struct for the Link's and the DelayModel's oneof) and LossConfig, the
+// FTC's K. Problems name the field as the user wrote it, not as the struct holds it.
+struct Rename {
+  const char* internal;
+  const char* written;
+};
+constexpr Rename kDelayNames[] = {
+    {"constant_s", "constant.delay_s"},
+    {"base_s", "paper_jitter.base_s"},
+    {"amplitude_s", "paper_jitter.amplitude_s"},
+    {"omega_rad_s", "paper_jitter.omega_rad_s"},
+    {"phase_rad", "paper_jitter.phase_rad"},
+    {"noise_mean_s", "paper_jitter.noise_mean_s"},
+    {"noise_variance_s2", "paper_jitter.noise_variance_s2"},
+    {"hold_s", "paper_jitter.hold_s"},
+    {"uniform_lo_s", "uniform.lo_s"},
+    {"uniform_hi_s", "uniform.hi_s"},
+    {"normal_mean_s", "normal.mean_s"},
+    {"normal_stddev_s", "normal.stddev_s"},
+    {"pareto_scale_s", "pareto.scale_s"},
+    {"pareto_shape", "pareto.shape"},
+    {"offset_s", "pareto.offset_s"},
+};
+constexpr Rename kLossNames[] = {
+    {"probability", "bernoulli"},
+    {"p_good_to_bad", "gilbert_elliott.p_good_to_bad"},
+    {"p_bad_to_good", "gilbert_elliott.p_bad_to_good"},
+    {"loss_good", "gilbert_elliott.loss_good"},
+    {"loss_bad", "gilbert_elliott.loss_bad"},
+};
+constexpr Rename kFtcNames[] = {{"K", "k"}};
+
+template <std::size_t N>
+std::string renamed(const std::string& name, const Rename (&table)[N]) {
+  for (const Rename& r : table)
+    if (name == r.internal) return r.written;
+  return name;
+}
+
+// Whole-word replacement of the delay fields' internal names in a problem's text ("must be >=
+// uniform_lo_s = 0.3").
+std::string delay_names_as_written(std::string text) {
+  for (const Rename& r : kDelayNames) {
+    const std::string from = r.internal;
+    for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at)) {
+      const auto word = [&](std::size_t i) {
+        return i < text.size() && (std::isalnum(static_cast<unsigned char>(text[i])) ||
+                                   text[i] == '_' || text[i] == '.');
+      };
+      if ((at > 0 && word(at - 1)) || word(at + from.size())) {
+        at += from.size();
+        continue;
+      }
+      text.replace(at, from.size(), r.written);
+      at += std::string(r.written).size();
+    }
+  }
+  return text;
+}
+
+// A LinkConfig problem's path as the Link message spells it: "delay.uniform_hi_s" is
+// "uniform.hi_s" (the Link holds the delay oneof itself), "regimes[0].delay.constant_s" is
+// "regimes[0].delay.constant.delay_s", "loss.probability" is "loss.bernoulli".
+std::string link_path_as_written(const std::string& path) {
+  const std::size_t dot = path.rfind('.');
+  const std::string head = dot == std::string::npos ? "" : path.substr(0, dot);
+  const std::string leaf = dot == std::string::npos ? path : path.substr(dot + 1);
+  if (head == "delay") return renamed(leaf, kDelayNames);
+  if (head.size() > 6 && head.compare(head.size() - 6, 6, ".delay") == 0 &&
+      head.rfind("regimes[", 0) == 0)
+    return head + "." + renamed(leaf, kDelayNames);
+  if (head == "loss") return head + "." + renamed(leaf, kLossNames);
+  return path;
+}
+
+// Merges `from` into `into` under `prefix`, each path and text passed through `as_written`.
+template <typename F>
+void merge_as_written(Problems& into, const Problems& from, const std::string& prefix,
+                      F&& as_written) {
+  for (const Problem& p : from.list())
+    into.add(prefix + "." + as_written(p.path), p.value, delay_names_as_written(p.allowed));
+}
 
 std::string count_text(int have, int want) {
   return "has " + std::to_string(have) + " values, expected " + std::to_string(want) +
@@ -160,7 +323,8 @@ SideConfig to_side(const pb::Scenario& s, bool master, int dof, Problems& pr) {
   pr.merge(gains, path + ".aftc");
   Problems ftc;
   side.ftc.validate(ftc);
-  pr.merge(ftc, path + ".ftc");
+  merge_as_written(pr, ftc, path + ".ftc",
+                   [](const std::string& name) { return renamed(name, kFtcNames); });
   return side;
 }
 
@@ -417,7 +581,7 @@ Scenario parse_impl(const std::string& text, const std::string& source,
                                   std::pair{&out.network.backward, "network.backward"}}) {
     Problems lp;
     dir->link.validate(lp);
-    npr.merge(lp, name);
+    merge_as_written(npr, lp, name, link_path_as_written);
   }
   check_channel(out.network, npr);
 
@@ -514,11 +678,17 @@ control::SafetyParams safety_for(const Scenario& sc, Side side) {
 
 namespace {
 std::string read_file(const std::string& path, const char* what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot open the " + what);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw ConfigError(path + ": cannot open the " + what + " (" + std::strerror(errno) + ")");
+  std::string text;
+  char buf[65536];
+  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) text.append(buf, n);
+  const bool failed = std::ferror(f) != 0;
+  const int err = errno;
+  std::fclose(f);
+  // A directory opens but does not read (EISDIR).
+  if (failed) throw ConfigError(path + ": cannot read the " + what + " (" + std::strerror(err) + ")");
+  return text;
 }
 }  // namespace
 

@@ -65,6 +65,37 @@ std::string mutate(std::string s, std::mt19937_64& rng) {
   return s;
 }
 
+// Whether a problem's path names a field of the schema as a scenario file writes it: the path
+// (indices dropped) as nested text, which the parser must not refuse for an unknown field.
+// Combinations ("k1*p1") and syntax positions ("line 3:5") are not fields.
+bool names_a_schema_field(const std::string& path) {
+  if (path.rfind("line ", 0) == 0 || path == "syntax" || path.find('*') != std::string::npos)
+    return true;
+  std::string plain;
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    if (path[i] == '[') {
+      i = path.find(']', i);
+      if (i == std::string::npos) return false;
+      continue;
+    }
+    plain += path[i];
+  }
+  std::string text, close;
+  std::size_t start = 0;
+  for (std::size_t dot = plain.find('.'); dot != std::string::npos; dot = plain.find('.', start)) {
+    text += plain.substr(start, dot - start) + " { ";
+    close += " }";
+    start = dot + 1;
+  }
+  text += plain.substr(start) + ": 1" + close;
+  try {
+    parse_scenario(text, "path");
+  } catch (const ConfigError& e) {
+    return std::string(e.what()).find("has no field named") == std::string::npos;
+  }
+  return true;
+}
+
 TEST(FuzzLoaders, MutatedScenariosAreAcceptedOrRejectedCleanly) {
   const std::string dir = TELEOP_SOURCE_DIR "/deploy/scenarios/";
   std::vector<std::string> bases;
@@ -72,6 +103,11 @@ TEST(FuzzLoaders, MutatedScenariosAreAcceptedOrRejectedCleanly) {
                         "case3_environment_contact.pbtxt", "experiment_3dof.pbtxt"}) {
     bases.push_back(slurp(dir + f));
   }
+  // The check itself tells a written path from an internal one.
+  ASSERT_TRUE(names_a_schema_field("network.forward.uniform.hi_s"));
+  ASSERT_TRUE(names_a_schema_field("master.limits.torque_nm[1]"));
+  ASSERT_FALSE(names_a_schema_field("network.forward.delay.uniform_hi_s"));
+  ASSERT_FALSE(names_a_schema_field("slave.ftc.K"));
   std::mt19937_64 rng(20261213);
   int accepted = 0, rejected = 0;
   for (int k = 0; k < 4000; ++k) {
@@ -87,6 +123,9 @@ TEST(FuzzLoaders, MutatedScenariosAreAcceptedOrRejectedCleanly) {
     } catch (const ConfigError& e) {
       ++rejected;
       ASSERT_NE(std::string(e.what()).find("fuzz"), std::string::npos) << "error lines name the file";
+      // Every problem names the field as the file writes it (not the struct's internal name).
+      for (const Problem& p : e.problems())
+        ASSERT_TRUE(names_a_schema_field(p.path)) << p.path << "\n" << e.what();
     }
     // Any other exception type fails the test by escaping.
   }

@@ -114,8 +114,74 @@ TEST(ScenarioErrors, MissingFile) {
     load_scenario("/nonexistent/file.pbtxt");
     FAIL();
   } catch (const ConfigError& e) {
-    EXPECT_EQ(std::string(e.what()), "/nonexistent/file.pbtxt: cannot open the scenario file");
+    EXPECT_EQ(std::string(e.what()),
+              "/nonexistent/file.pbtxt: cannot open the scenario file (No such file or directory)");
   }
+  // A directory opens but does not read: the reason is given too.
+  try {
+    load_scenario(kDir);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("(Is a directory)"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ScenarioErrors, ATypoGetsTheNearestFieldOrValue) {
+  struct Case {
+    std::string t, expect;
+  };
+  const std::vector<Case> cases = {
+      {"network { forward { unifrom { lo_s: 0.1 hi_s: 0.2 } } }",
+       "has no field named \"unifrom\"; did you mean \"uniform\"?"},
+      {"network { forward { paper_jiter { } } }", "did you mean \"paper_jitter\"?"},
+      {"metrics { setle_tol_rad: 0.02 }", "did you mean \"settle_tol_rad\"?"},
+      {"simulation { duration: 3 }", "did you mean \"duration_s\"?"},
+      {"network { channel: PAKET }", "did you mean \"PACKET\"?"},
+      {"network { forward { reorder: FIFOO } }", "did you mean \"FIFO\"?"},
+  };
+  for (const Case& c : cases) {
+    const std::string w = error_text(compose("", "", c.t));
+    EXPECT_NE(w.find(c.expect), std::string::npos) << "for " << c.t << "\ngot: " << w;
+  }
+  // Nothing near: no guess.
+  const std::string w = error_text(compose("", "", "simulation { completely_else: 3 }"));
+  EXPECT_NE(w.find("has no field named \"completely_else\""), std::string::npos) << w;
+  EXPECT_EQ(w.find("did you mean"), std::string::npos) << w;
+}
+
+TEST(ScenarioErrors, RangeErrorsNameTheFieldAsWritten) {
+  struct Case {
+    std::string t, expect;
+  };
+  const std::string packet = " channel: PACKET }";
+  const std::vector<Case> cases = {
+      {"network { forward { uniform { lo_s: 0.3 hi_s: 0.1 } } }",
+       "network.forward.uniform.hi_s = 0.1: must be >= uniform.lo_s = 0.3"},
+      {"network { forward { constant { delay_s: -0.1 } } }",
+       "network.forward.constant.delay_s = -0.1"},
+      {"network { backward { paper_jitter { noise_variance_s2: -1 } } }",
+       "network.backward.paper_jitter.noise_variance_s2 = -1"},
+      {"network { backward { normal { mean_s: 0.1 stddev_s: -1 } } }",
+       "network.backward.normal.stddev_s = -1"},
+      {"network { forward { pareto { scale_s: 0 shape: 2 offset_s: -1 } } }",
+       "network.forward.pareto.scale_s = 0"},
+      {"network { forward { pareto { scale_s: 0 shape: 2 offset_s: -1 } } }",
+       "network.forward.pareto.offset_s = -1"},
+      {"network { forward { min_s: 0.5 max_s: 0.1 } }", "network.forward.max_s = 0.1"},
+      {"network { forward { regimes { delay { uniform { lo_s: 2 hi_s: 1 } } } } }",
+       "network.forward.regimes[0].delay.uniform.hi_s = 1: must be >= uniform.lo_s = 2"},
+      {"network { forward { loss { bernoulli: 1.5 } }" + packet,
+       "network.forward.loss.bernoulli = 1.5"},
+      {"network { forward { loss { gilbert_elliott { p_bad_to_good: 2 } } }" + packet,
+       "network.forward.loss.gilbert_elliott.p_bad_to_good = 2"},
+  };
+  for (const Case& c : cases) {
+    const std::string w = error_text(compose("", "", c.t));
+    EXPECT_NE(w.find(c.expect), std::string::npos) << "for " << c.t << "\ngot: " << w;
+    EXPECT_EQ(w.find("delay.uniform_"), std::string::npos) << w;
+  }
+  EXPECT_NE(error_text(compose("", "ftc { k: -1 }", "")).find("slave.ftc.k = -1"),
+            std::string::npos);
 }
 
 TEST(ScenarioErrors, SyntaxErrorHasLineAndColumn) {
@@ -158,9 +224,9 @@ TEST(ScenarioErrors, EachConstraintOfSection12) {
       {"", "", "", "dof: 2", "dof: 4", "dof = 4: must be 2 or 3"},
       {"", "", "simulation { step_s: 0 }", "", "", "simulation.step_s = 0: must be in (0, 0.1)"},
       {"", "", "network { forward { constant { delay_s: -0.1 } } }", "", "",
-       "network.forward.delay.constant_s = -0.1"},
+       "network.forward.constant.delay_s = -0.1"},
       {"", "", "network { backward { paper_jitter { noise_variance_s2: -1 } } }", "", "",
-       "network.backward.delay.noise_variance_s2 = -1"},
+       "network.backward.paper_jitter.noise_variance_s2 = -1"},
       {"", "", "operator { torque { t_start_s: 5 t_end_s: 4 torque_nm {} torque_nm {} } }", "", "",
        "operator.torque[0].t_end_s = 4: must be >= t_start_s = 5"},
       {"", "", "operator { torque { t_start_s: 1 t_end_s: 4 torque_nm {} } }", "", "",
@@ -189,7 +255,7 @@ TEST(ScenarioErrors, AllProblemsAreReportedAtOnce) {
   EXPECT_EQ(n, 5) << w;
   for (const char* part :
        {"simulation.duration_s = -3", "master.aftc.p3 = 2", "master.aftc.p4 = 0.5",
-        "slave.q0_rad: has 1 values", "slave.ftc.K = -1"}) {
+        "slave.q0_rad: has 1 values", "slave.ftc.k = -1"}) {
     EXPECT_NE(w.find(part), std::string::npos) << part << "\n" << w;
   }
 }
