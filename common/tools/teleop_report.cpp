@@ -145,6 +145,8 @@ int main(int argc, char** argv) {
       teleop::metrics::Metrics m = acc.finish();
       m.network = net;
       std::ofstream((run_out / "metrics.json").string()) << teleop::metrics::to_json(m);
+      for (const std::string& w : teleop::metrics::empty_figure_warnings(m))
+        std::cerr << "teleop-report: " << dir << ": warning: " << w << "\n";
       inputs.push_back({label, run_out.string(), teleop::metrics::to_pairs(m)});
     }
     const teleop::report::ReportResult r = teleop::report::write_report(inputs, out_dir, title);

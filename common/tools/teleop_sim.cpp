@@ -83,18 +83,22 @@ int main(int argc, char** argv) {
     const teleop::sim::SimResult r = teleop::sim::run(sc, opt);
     if (!quiet) {
       const teleop::metrics::Metrics& m = r.metrics;
+      using teleop::metrics::figure_text;
       std::fprintf(stderr,
                    "%steleop-sim: %s %s, %.1f s simulated in %.3f s (%.0fx real time)%s\n"
-                   "  bounded %s, rms_error_late %.4g rad (t >= %g s), max_error_late %.4g rad, "
+                   "  bounded %s, rms_error_late %s (t >= %g s), max_error_late %s, "
                    "peak torque %.4g N m, torque TV %.4g N m/s\n"
                    "  wrote %s\n",
                    tty ? "\r" : "", sc.name.empty() ? scenario_path.c_str() : sc.name.c_str(),
                    teleop::config::to_string(sc.controller), m.duration_s, r.wall_s,
                    r.wall_s > 0 ? m.duration_s / r.wall_s : 0.0,
                    r.interrupted ? ", INTERRUPTED by a signal" : "", m.bounded ? "yes" : "NO",
-                   m.rms_error_late_rad, m.late_from_s, m.max_error_late_rad, m.peak_torque_nm,
+                   figure_text(m.rms_error_late_rad, "%.4g rad").c_str(), m.late_from_s,
+                   figure_text(m.max_error_late_rad, "%.4g rad").c_str(), m.peak_torque_nm,
                    m.torque_tv_rate_nm_per_s, out_dir.c_str());
     }
+    for (const std::string& w : teleop::metrics::empty_figure_warnings(r.metrics))
+      std::fprintf(stderr, "teleop-sim: warning: %s\n", w.c_str());
     if (r.interrupted) return 130;  // the summary said so; the outputs hold the steps run
     return r.metrics.bounded ? 0 : 1;
   } catch (const teleop::ConfigError& e) {

@@ -48,7 +48,10 @@ Percentiles percentiles_ms(const std::vector<double>& v) {
 
 using json::number;
 
+// null as a whole when nothing was measured (a side's metrics.json for the direction it does
+// not receive, a run without ground truth): no figure rather than a zero.
 std::string pct(const Percentiles& p) {
+  if (std::isnan(p.p50) && std::isnan(p.p99) && std::isnan(p.max)) return "null";
   return "{\"p50\": " + number(p.p50) + ", \"p99\": " + number(p.p99) + ", \"max\": " + number(p.max) + "}";
 }
 
@@ -134,12 +137,15 @@ Metrics MetricsAccumulator::finish() const {
     m.settle_time_s = first_t_;
   else if (settle_t_ < end_t - 0.5 * s_.step_s)
     m.settle_time_s = settle_t_;
+  // An empty late window (the run ended before late_from_s) has no figure: NaN, null in JSON.
   m.rms_error_late_rad =
-      late_steps_ ? std::sqrt(sum_sq_late_ / static_cast<double>(late_steps_)) : 0.0;
-  m.max_error_late_rad = max_late_;
+      late_steps_ ? std::sqrt(sum_sq_late_ / static_cast<double>(late_steps_)) : NAN;
+  m.max_error_late_rad = late_steps_ ? max_late_ : NAN;
+  m.late_steps = late_steps_;
   m.peak_torque_nm = peak_;
   m.torque_tv_rate_nm_per_s = m.duration_s > 0 ? tv_ / m.duration_s : 0.0;
-  m.bounded = bounded_ && std::isfinite(m.rms_error_late_rad) && std::isfinite(peak_);
+  m.bounded = bounded_ && (late_steps_ == 0 || std::isfinite(m.rms_error_late_rad)) &&
+              std::isfinite(peak_);
   m.delay_fwd_ms = percentiles_ms(dtm_);
   m.delay_bwd_ms = percentiles_ms(dts_);
   m.age_fwd_ms = percentiles_ms(age_m_);
@@ -153,6 +159,26 @@ Metrics MetricsAccumulator::finish() const {
   m.position_limit_steps = lim_position_;
   m.max_torque_step_nm = max_step_;
   return m;
+}
+
+bool late_window_empty(const Metrics& m) { return m.late_steps == 0; }
+
+std::string figure_text(double v, const char* format) {
+  if (!std::isfinite(v)) return "n/a";
+  char b[64];
+  std::snprintf(b, sizeof b, format, v);
+  return b;
+}
+
+std::vector<std::string> empty_figure_warnings(const Metrics& m) {
+  std::vector<std::string> w;
+  if (late_window_empty(m)) {
+    w.push_back("no step at t >= " + figure_text(m.late_from_s, "%g") + " s (late_from_s) in this " +
+                figure_text(m.duration_s, "%g") +
+                " s run: rms_error_late_rad and max_error_late_rad are n/a (null in "
+                "metrics.json); run longer or lower metrics.late_from_s");
+  }
+  return w;
 }
 
 std::vector<std::pair<std::string, std::string>> to_pairs(const Metrics& m) {

@@ -59,6 +59,11 @@ class Recorder {
     std::vector<StepLog> batch(512);
     recording::StepRecord rec;
     rec.resize(N);
+    // The direction this side sends it never sees arrive: unknown (NaN, null in metrics.json),
+    // not a delay of 0. teleop-report's merge takes each direction from its receiver.
+    const recording::SideFields& outgoing = recording::side_fields(!master_);
+    rec.*outgoing.age_in = NAN;
+    rec.*outgoing.transport_in = NAN;
     auto last_flush = std::chrono::steady_clock::now();
     while (true) {
       const bool finished = done.load();

@@ -95,6 +95,43 @@ TEST(Metrics, NeverSettlingIsNullAndNanIsUnbounded) {
   EXPECT_FALSE(j["bounded"].b);
 }
 
+// A 10 s run with late_from_s 10 has no late window; a side sees one direction only. Neither is a
+// zero: null in metrics.json, "n/a" in text, and a warning for the late window.
+TEST(Metrics, FiguresWithoutDataAreNullNotZero) {
+  MetricsSettings set;
+  set.late_from_s = 10.0;
+  set.step_s = 1.0;
+  MetricsAccumulator acc("aftc", set);
+  for (int k = 0; k < 10; ++k) {
+    recording::StepRecord s = step(k, 0.3, 0.1, 1, 1);
+    s.dtm = s.dtm_transport = NAN;  // the master's own recording: it never sees dT_m
+    acc.add(s);
+  }
+  const Metrics m = acc.finish();
+  EXPECT_TRUE(late_window_empty(m));
+  EXPECT_TRUE(std::isnan(m.rms_error_late_rad));
+  EXPECT_TRUE(std::isnan(m.max_error_late_rad));
+  EXPECT_TRUE(m.bounded) << "an empty window is not divergence";
+  const json::Json j = json::parse_json(to_json(m));
+  EXPECT_EQ(j["rms_error_late_rad"].type, json::Json::Type::kNull);
+  EXPECT_EQ(j["max_error_late_rad"].type, json::Json::Type::kNull);
+  EXPECT_EQ(j["delay_fwd_ms"].type, json::Json::Type::kNull);
+  EXPECT_EQ(j["age_fwd_ms"].type, json::Json::Type::kNull);
+  EXPECT_DOUBLE_EQ(j["delay_bwd_ms"]["p50"].num(), 100.0);  // the direction it does see
+  EXPECT_EQ(figure_text(m.rms_error_late_rad), "n/a");
+  EXPECT_EQ(figure_text(0.01234, "%.4f"), "0.0123");
+  const std::vector<std::string> w = empty_figure_warnings(m);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("no step at t >= 10 s (late_from_s) in this 10 s run"), std::string::npos)
+      << w[0];
+  // One late step is a window: figures, no warning.
+  acc.add(step(10, 0.2, 0.0, 1, 1));
+  const Metrics m2 = acc.finish();
+  EXPECT_FALSE(late_window_empty(m2));
+  EXPECT_DOUBLE_EQ(m2.rms_error_late_rad, 0.2);
+  EXPECT_TRUE(empty_figure_warnings(m2).empty());
+}
+
 TEST(Metrics, JsonHasTheDesignKeys) {
   MetricsAccumulator acc("aftc", {});
   acc.add(step(0, 0.01, 0.0, 1, 1));

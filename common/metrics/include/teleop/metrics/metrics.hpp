@@ -32,6 +32,7 @@ struct Metrics {
   std::optional<double> settle_time_s;  ///< null when it never settles
   double settle_tol_rad = 0.0;
   double rms_error_late_rad = 0.0, max_error_late_rad = 0.0, late_from_s = 0.0;
+  std::size_t late_steps = 0;  ///< steps in the late window (not in metrics.json)
   double peak_torque_nm = 0.0, torque_tv_rate_nm_per_s = 0.0;
   bool bounded = true;
   std::size_t steps = 0;
@@ -77,7 +78,19 @@ class MetricsAccumulator {
   std::vector<double> dtm_, dts_, age_m_, age_s_;
 };
 
+/// True when no step fell in the late window (t >= late_from_s): the late figures are NaN (null
+/// in metrics.json), not zero.
+bool late_window_empty(const Metrics& m);
+
+/// A figure for people: `format` (printf) of `v`, or "n/a" when there is no figure (NaN).
+std::string figure_text(double v, const char* format = "%.4g");
+
+/// One line per figure that is null for lack of data where a figure was expected (the late
+/// window), saying why and what to change; none for a complete run. For the tools' warnings.
+std::vector<std::string> empty_figure_warnings(const Metrics& m);
+
 /// metrics.json text: fixed key order and number format, so the same run gives the same bytes.
+/// Figures without data are null: the late ones over an empty window, a delay never measured.
 std::string to_json(const Metrics& m);
 
 /// Key/value text pairs in metrics.json order (for report tables).
