@@ -216,6 +216,15 @@ TEST(Hostile, FuzzCampaignOf10000MutatedSamples) {
   expect_as_baseline(r, "fuzz campaign");
 }
 
+// The last line of a side's stderr log.
+std::string last_line(const fs::path& log) {
+  std::ifstream in(log);
+  std::string line, last;
+  while (std::getline(in, line))
+    if (!line.empty()) last = line;
+  return last;
+}
+
 // SIGINT or SIGTERM to one side at t = 4 s: the survivor learns it from the middleware (the
 // shutdown sample or the writer's unmatch) and holds within 50 ms of that.
 void peer_exit(const char* victim, const char* signal, int dom) {
@@ -245,6 +254,24 @@ void peer_exit(const char* victim, const char* signal, int dom) {
               signal, victim, s["peer_gone"]["t_s"].num() - exit_to_notice_ms * 1e-3, survivor,
               exit_to_notice_ms, s["peer_gone"]["reason"].str.c_str(), notice_to_hold_ms,
               s["safety"]["watchdog_age_s"].num() * 1e3);
+  // The last lines say how each side's run ended: the victim when and by what (no late
+  // figure: its run ended before the late window), the survivor that the peer went and how long
+  // it held, with side.json's figures.
+  const std::string victim_last = last_line(vlog);
+  const std::string survivor_last = last_line(dir / (std::string(survivor) + ".log"));
+  char want[160];
+  std::snprintf(want, sizeof want, "%s: interrupted at t = %.1f s by SIG%s, ", victim,
+                (v["steps"].num() - 1) * 1e-3, signal);
+  EXPECT_EQ(victim_last.rfind(want, 0), 0u) << want << "\n" << victim_last;
+  EXPECT_EQ(victim_last.find("rms_error_late"), std::string::npos) << victim_last;
+  EXPECT_EQ(survivor_last.rfind(std::string(survivor) + ": done, ", 0), 0u) << survivor_last;
+  std::snprintf(want, sizeof want, "; the %s went at t = %.1f s (%s) and this side held for %.1f s, "
+                "to the end of its run", victim, s["peer_gone"]["t_s"].num(),
+                s["peer_gone"]["reason"].str.c_str(), s["peer_gone"]["held_s"].num());
+  EXPECT_NE(survivor_last.find(want), std::string::npos) << want << "\n" << survivor_last;
+  // It held from about the notice to the end of the run.
+  EXPECT_NEAR(s["peer_gone"]["held_s"].num(), kDuration - s["peer_gone"]["t_s"].num(), 0.1);
+  EXPECT_TRUE(s["peer_gone"]["held_to_end"].b);
   EXPECT_GE(s["safety"]["hold_entries"].num(), 1);
   EXPECT_GE(notice_to_hold_ms, 0.0);
   EXPECT_LE(notice_to_hold_ms, 50.0);

@@ -180,6 +180,63 @@ TEST(Networked, SecuredPairRunsCase1AndMissingCredentialsExitTwo) {
   EXPECT_NE(miss.output.find("make-pki.sh"), std::string::npos) << miss.output;
 }
 
+// Figures without data say so: before the first sample the status line shows "no sample yet"
+// (not dT_est 0.0 ms); a 3 s run has no late window (t >= 10 s), so the late figures are n/a with
+// a warning and null in metrics.json; each side's metrics.json has the direction it does not
+// receive as null. A constant 0.7 s each way: the first status line (within 0.5 s of the start)
+// falls before the first sample. (Longer, the session handshake, delayed too, would miss the
+// master's start time of now + 1 s.)
+TEST(Networked, FiguresWithoutDataAreNotZero) {
+  const fs::path dir = teleop::testing::fresh_dir("networked", "no-data");
+  const fs::path net = dir / "constant.pbtxt";
+  std::ofstream(net) << "network {\n  forward { constant { delay_s: 0.7 } }\n"
+                        "  backward { constant { delay_s: 0.7 } }\n  channel: PACKET\n}\n";
+  const std::string common = " --scenario " + kCase1 + " --network " + net.string() +
+                             " --domain " + std::to_string(domain(7)) +
+                             " --peer 127.0.0.1 --interface 127.0.0.1 --wait-timeout 30" +
+                             " --duration 3";
+  const CommandResult r =
+      run(std::string(TELEOP_SLAVE_BIN) + common + " --out " + (dir / "slave").string() + " 2> " +
+          (dir / "slave.log").string() + " & s=$!; " + TELEOP_MASTER_BIN + common + " --out " +
+          (dir / "master").string() + " 2> " + (dir / "master.log").string() +
+          "; m=$?; wait $s; e=$?; echo exit-codes $m $e");
+  ASSERT_NE(r.output.find("exit-codes 0 0"), std::string::npos) << r.output;
+  for (const char* side : {"master", "slave"}) {
+    std::ifstream in(dir / (std::string(side) + ".log"));
+    std::string line, last, warning;
+    int before_first = 0, with_estimate = 0;
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      last = line;
+      if (line.find(std::string(side) + ": warning: no step at t >= 10 s") == 0) warning = line;
+      if (line.find("|e|max") == std::string::npos) continue;  // not a status line
+      EXPECT_EQ(line.find("dT_est    0.0 ms"), std::string::npos) << line;
+      if (line.find("  rx 0  ") != std::string::npos) {
+        EXPECT_NE(line.find("dT_est no sample yet  "), std::string::npos) << line;
+        ++before_first;
+      } else {
+        const std::size_t at = line.find("dT_est ");
+        ASSERT_NE(at, std::string::npos) << line;
+        EXPECT_NEAR(std::strtod(line.c_str() + at + 7, nullptr), 700.0, 5.0) << line;
+        ++with_estimate;
+      }
+    }
+    EXPECT_GE(before_first, 1) << side;
+    EXPECT_GE(with_estimate, 1) << side;
+    EXPECT_NE(warning.find("rms_error_late_rad and max_error_late_rad are n/a"), std::string::npos)
+        << side << ": " << warning;
+    EXPECT_EQ(last.rfind(std::string(side) + ": done, 3000 steps, ", 0), 0u) << last;
+    EXPECT_NE(last.find("rms_error_late n/a (this side)"), std::string::npos) << last;
+    const Json m = teleop::json::read_json_file((dir / side / "metrics.json").string());
+    EXPECT_EQ(m["rms_error_late_rad"].type, Json::Type::kNull) << side;
+    EXPECT_EQ(m["max_error_late_rad"].type, Json::Type::kNull) << side;
+    const bool master = std::string(side) == "master";
+    EXPECT_EQ(m[master ? "delay_fwd_ms" : "delay_bwd_ms"].type, Json::Type::kNull) << side;
+    EXPECT_EQ(m[master ? "age_fwd_ms" : "age_bwd_ms"].type, Json::Type::kNull) << side;
+    EXPECT_NEAR(m[master ? "delay_bwd_ms" : "delay_fwd_ms"]["p50"].num(), 700.0, 5.0) << side;
+  }
+}
+
 TEST(Networked, MismatchedScenariosRefuseEachOther) {
   fs::create_directories(kOut);
   std::ifstream in(kCase1);

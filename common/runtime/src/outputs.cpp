@@ -30,28 +30,18 @@ Object p50_p99(const std::vector<double>& v, bool with_max) {
   return o;
 }
 
-// When this side first saw the peer go, and how long after that its safe hold began (the first
-// hold entry at or after the notice); null when the peer never went while the loop ran.
+// When this side first saw the peer go, how long after that its safe hold began and how long it
+// lasted; null when the peer never went while the loop ran.
 std::string peer_gone_json(const SideReport& r) {
-  const transport::PeerGoneNotice& g = r.peer_gone;
-  // A peer that leaves after this side's loop ended (the normal end of a run) is not news.
-  if (g.reason == transport::PeerGone::kNone || g.mono_ns > r.end_mono_ns) return "null";
-  double hold_after_ms = NAN;
-  for (std::size_t i = 0; i < r.holds_seen; ++i) {
-    if (r.hold_began[i] >= g.mono_ns) {
-      hold_after_ms = static_cast<double>(r.hold_began[i] - g.mono_ns) * 1e-6;
-      break;
-    }
-  }
-  // Already holding (e.g. the age watchdog came first): the hold began before the notice.
-  if (!std::isfinite(hold_after_ms) && r.holds_seen > 0 &&
-      r.hold_began[r.holds_seen - 1] < g.mono_ns)
-    hold_after_ms = 0.0;
+  const PeerGoneSummary g = peer_gone_summary(r);
+  if (!g.gone) return "null";
   return Object()
-      .str("reason", transport::to_string(g.reason))
-      .num("t_s", static_cast<double>(g.mono_ns - r.start_mono_ns) * 1e-9)
-      .integer("unix_ns", g.unix_ns)
-      .num("hold_after_notice_ms", hold_after_ms)
+      .str("reason", g.reason)
+      .num("t_s", g.t_s)
+      .integer("unix_ns", r.peer_gone.unix_ns)
+      .num("hold_after_notice_ms", g.hold_after_notice_ms)
+      .num("held_s", g.held_s)
+      .boolean("held_to_end", g.held_to_end)
       .text();
 }
 
@@ -66,6 +56,29 @@ std::string stopped_json(const SideOptions& o) {
 }
 
 }  // namespace
+
+PeerGoneSummary peer_gone_summary(const SideReport& r) {
+  const transport::PeerGoneNotice& g = r.peer_gone;
+  PeerGoneSummary out;
+  // A peer that leaves after this side's loop ended (the normal end of a run) is not news.
+  if (g.reason == transport::PeerGone::kNone || g.mono_ns > r.end_mono_ns) return out;
+  out.gone = true;
+  out.reason = transport::to_string(g.reason);
+  out.t_s = static_cast<double>(g.mono_ns - r.start_mono_ns) * 1e-9;
+  // The hold under way at the notice (the age watchdog may come first), else the first after it.
+  for (std::size_t i = 0; i < r.holds_seen; ++i) {
+    const bool ended = i < r.holds_ended;
+    const std::int64_t end = ended ? r.hold_ended[i] : r.end_mono_ns;
+    if (end < g.mono_ns) continue;
+    out.held = true;
+    out.hold_after_notice_ms =
+        std::max<double>(0.0, static_cast<double>(r.hold_began[i] - g.mono_ns) * 1e-6);
+    out.held_s = static_cast<double>(end - r.hold_began[i]) * 1e-9;
+    out.held_to_end = !ended;
+    break;
+  }
+  return out;
+}
 
 long resident_kb() {
   std::ifstream statm("/proc/self/statm");

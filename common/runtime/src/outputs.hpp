@@ -44,8 +44,22 @@ struct SideReport {
   std::int64_t start_mono_ns = 0, end_mono_ns = 0;
   const std::int64_t* hold_began = nullptr;  ///< CLOCK_MONOTONIC of the first holds
   std::size_t holds_seen = 0;
+  const std::int64_t* hold_ended = nullptr;  ///< when those holds ended (the first holds_ended)
+  std::size_t holds_ended = 0;
   long rss_start_kb = 0;
 };
+
+/// The peer's departure as this side saw it, and the safe hold that followed.
+struct PeerGoneSummary {
+  bool gone = false;          ///< the peer went while this side's loop ran
+  const char* reason = "";    ///< transport::to_string(PeerGone)
+  double t_s = 0.0;           ///< when this side learnt it [s since the common start]
+  bool held = false;          ///< a safe hold followed (or was under way)
+  double hold_after_notice_ms = NAN;  ///< from the notice to that hold (0: already holding)
+  double held_s = NAN;        ///< how long that hold lasted
+  bool held_to_end = false;   ///< it lasted to the end of this side's run (the peer never came back)
+};
+PeerGoneSummary peer_gone_summary(const SideReport& r);
 
 /// side.json text.
 std::string side_json(const SideReport& r);

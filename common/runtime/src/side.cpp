@@ -8,6 +8,7 @@
 #include <sys/prctl.h>
 
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -53,12 +54,15 @@ void status_loop(const SideOptions& o, transport::Endpoint& ep, const Live& live
     const transport::EndpointCounters c = ep.counters();
     const transport::ClockSyncEstimate ce = ep.clock_estimate();
     const netem::ShimStats ss = ep.shim().stats();
+    // Before the first remote sample there is no estimate (not a delay of 0).
+    char delay[32] = "no sample yet";
+    if (live.have_remote.load())
+      std::snprintf(delay, sizeof delay, "%6.1f ms", live.delay_est_ms.load());
     std::fprintf(stderr,
-                 "%s t=%6.1f/%.0f s |e|max %.4f rad  dT_est %6.1f ms  offset %+7.2f ms  rx %llu  "
+                 "%s t=%6.1f/%.0f s |e|max %.4f rad  dT_est %s  offset %+7.2f ms  rx %llu  "
                  "rejected %llu  shim drop %llu  misses %llu  holds %llu  limits %llu%s%s\n",
                  name, static_cast<double>(live.k.load()) * h, sc.simulation.duration_s,
-                 live.max_e.load(), live.delay_est_ms.load(),
-                 static_cast<double>(ce.offset_ns) * 1e-6,
+                 live.max_e.load(), delay, static_cast<double>(ce.offset_ns) * 1e-6,
                  static_cast<unsigned long long>(c.accepted),
                  static_cast<unsigned long long>(c.rejected_total()),
                  static_cast<unsigned long long>(ss.dropped),
@@ -70,6 +74,57 @@ void status_loop(const SideOptions& o, transport::Endpoint& ep, const Live& live
                                          : "  resuming",
                  ep.peer_alive() ? "" : "  (peer gone)");
   }
+}
+
+// The run's last line on stderr: how it ended (done, or interrupted at t by the signal), the
+// figures that have data, and the peer's departure with the hold that followed; warnings (a late
+// window without steps) on the lines before it.
+std::string last_line(const SideReport& r, const metrics::Metrics& m, std::int64_t last_k) {
+  const SideOptions& o = *r.options;
+  const char* name = to_string(o.side);
+  const bool interrupted = o.stop->load();
+  char head[160];
+  if (interrupted) {
+    const int sig = o.stop_signal ? o.stop_signal->load() : 0;
+    std::snprintf(head, sizeof head, "%s: interrupted at t = %.1f s by %s", name,
+                  static_cast<double>(last_k) * r.step_s,
+                  sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a stop request");
+  } else {
+    std::snprintf(head, sizeof head, "%s: done", name);
+  }
+  std::string line;
+  // Stopped early, the late window is empty as a matter of course: no figure, no warning.
+  if (!interrupted) {
+    for (const std::string& w : metrics::empty_figure_warnings(m))
+      line += std::string(name) + ": warning: " + w + "\n";
+  }
+  char body[256];
+  std::snprintf(body, sizeof body, ", %lld steps, %llu deadline misses",
+                static_cast<long long>(r.steps_run),
+                static_cast<unsigned long long>(r.deadline_misses));
+  line += head;
+  line += body;
+  if (!metrics::late_window_empty(m) || !interrupted)
+    line += ", rms_error_late " + metrics::figure_text(m.rms_error_late_rad, "%.4f rad") +
+            " (this side)";
+  std::snprintf(body, sizeof body, ", rejected %llu; wrote %s",
+                static_cast<unsigned long long>(r.endpoint.rejected_total()), o.out_dir.c_str());
+  line += body;
+  const PeerGoneSummary g = peer_gone_summary(r);
+  if (g.gone) {
+    std::snprintf(body, sizeof body, "; the %s went at t = %.1f s (%s)", to_string(other(o.side)),
+                  g.t_s, g.reason);
+    line += body;
+    if (g.held) {
+      std::snprintf(body, sizeof body, " and this side held for %.1f s%s", g.held_s,
+                    g.held_to_end ? ", to the end of its run" : " until it came back");
+      line += body;
+    } else {
+      line += r.safety.enabled ? "; no safe hold followed"
+                               : "; no safe hold followed (the scenario's safety is off)";
+    }
+  }
+  return line;
 }
 
 template <int N>
@@ -192,17 +247,11 @@ int run_dof(const SideOptions& o) {
   report.end_mono_ns = live.end_mono.load();
   report.hold_began = tick.hold_began();
   report.holds_seen = tick.holds_seen();
+  report.hold_ended = tick.hold_ended();
+  report.holds_ended = tick.holds_ended();
   report.rss_start_kb = rss_start_kb;
   std::ofstream((fs::path(o.out_dir) / "side.json").string()) << side_json(report);
-  if (!o.quiet) {
-    std::fprintf(stderr,
-                 "%s: done, %lld steps, %llu deadline misses, rms_error_late %.4f rad (this side), "
-                 "rejected %llu; wrote %s\n",
-                 name, static_cast<long long>(report.steps_run),
-                 static_cast<unsigned long long>(report.deadline_misses), m.rms_error_late_rad,
-                 static_cast<unsigned long long>(report.endpoint.rejected_total()),
-                 o.out_dir.c_str());
-  }
+  if (!o.quiet) std::fprintf(stderr, "%s\n", last_line(report, m, live.k.load()).c_str());
   return o.stop->load() ? 130 : 0;
 }
 

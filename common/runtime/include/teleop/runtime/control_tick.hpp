@@ -56,6 +56,9 @@ class ControlTick {
     if (log_.mode == control::SafetyMode::kHold && prev_mode_ != control::SafetyMode::kHold &&
         holds_seen_ < hold_began_.size())
       hold_began_[holds_seen_++] = now_ns;
+    if (log_.mode != control::SafetyMode::kHold && prev_mode_ == control::SafetyMode::kHold &&
+        holds_ended_ < holds_seen_)
+      hold_ended_[holds_ended_++] = now_ns;
     prev_mode_ = log_.mode;
     if (io_.pub_q->push(out_)) sem_post(io_.pub_sem);
     if (!io_.log_q->push(log_)) ++log_dropped_;
@@ -84,6 +87,10 @@ class ControlTick {
   /// peer's exit to the hold.
   const std::int64_t* hold_began() const noexcept { return hold_began_.data(); }
   std::size_t holds_seen() const noexcept { return holds_seen_; }
+  /// When those holds ended (the i-th of the first holds_ended()); a hold without an end lasted
+  /// to the end of the run.
+  const std::int64_t* hold_ended() const noexcept { return hold_ended_.data(); }
+  std::size_t holds_ended() const noexcept { return holds_ended_; }
 
  private:
   SideLoop<N>& loop_;
@@ -93,8 +100,8 @@ class ControlTick {
   transport::StateSample out_{};
   StepLog log_{};
   control::SafetyMode prev_mode_ = control::SafetyMode::kNormal;
-  std::array<std::int64_t, 64> hold_began_{};
-  std::size_t holds_seen_ = 0;
+  std::array<std::int64_t, 64> hold_began_{}, hold_ended_{};
+  std::size_t holds_seen_ = 0, holds_ended_ = 0;
 };
 
 /// The control thread: steps k_first .. steps-1 at start_mono_ns + k period (absolute
