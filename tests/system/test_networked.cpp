@@ -267,15 +267,46 @@ TEST(Networked, BadCommandLineExitsTwo) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   r = run(std::string(TELEOP_SLAVE_BIN) + " --scenario " + kCase1 + " --domain 999");
   EXPECT_EQ(r.exit_code, 2) << r.output;
+  // An --interface address this host does not have: exit 2 at once, listing the ones it has
+  // (before, Fast DDS filtered it out and the side waited for its peer in vain).
+  r = run(std::string(TELEOP_MASTER_BIN) + " --scenario " + kCase1 +
+          " --interface 203.0.113.254 --wait-timeout 30 --out " + (kOut / "no-interface").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("teleop-master: --interface 203.0.113.254: this host has no such IPv4 "
+                          "address; it has 127.0.0.1 (lo)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("waiting for"), std::string::npos) << r.output;
+  r = run(std::string(TELEOP_SLAVE_BIN) + " --scenario " + kCase1 + " --interface localhost");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--interface localhost: expected an IPv4 address"), std::string::npos)
+      << r.output;
 }
 
+// One side alone says what it waits for, at the start and every 10 s, and on the timeout what
+// is likely wrong, with the RTPS ports of its domain.
 TEST(Networked, PeerNeverComingIsAClearFailure) {
+  const int dom = domain(3);
   const CommandResult r =
       run(std::string(TELEOP_MASTER_BIN) + " --scenario " + kCase1 + " --domain " +
-          std::to_string(domain(3)) + " --peer 127.0.0.1 --interface 127.0.0.1 " +
-          "--wait-timeout 2 --out " + (kOut / "alone").string());
+          std::to_string(dom) + " --peer 127.0.0.1 --interface 127.0.0.1 " +
+          "--wait-timeout 11 --out " + (kOut / "alone").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("the slave did not appear within 2 s"), std::string::npos) << r.output;
+  const std::string waiting = "master: waiting for the slave on domain " + std::to_string(dom) +
+                              ", peers 127.0.0.1 (Ctrl-C to stop";
+  const std::size_t first = r.output.find(waiting + ", giving up after 11 s)\n");
+  ASSERT_NE(first, std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(waiting + "; 10 s so far)\n", first), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("the slave did not appear within 11 s"), std::string::npos) << r.output;
+  const int base = 7400 + 250 * dom;
+  for (const std::string& cause :
+       {std::string("the slave runs on another --domain (this side: ") + std::to_string(dom),
+        std::string("one side uses DDS-Security and the other not (this side: not secured)"),
+        std::string("a wrong --peer"), std::string("--interface"),
+        "UDP " + std::to_string(base) + "-" + std::to_string(base + 1) + " (multicast discovery) and " +
+            std::to_string(base + 10) + "-" + std::to_string(base + 13)}) {
+    EXPECT_NE(r.output.find(cause), std::string::npos) << cause << "\n" << r.output;
+  }
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <string>
 
 #include "teleop/core/time.hpp"
 #include "teleop/core/version.hpp"
@@ -56,32 +57,66 @@ SessionPlan leave(int code) {
   return p;
 }
 
+std::string peers_text(const SideOptions& o) {
+  if (o.peers.empty()) return "none (multicast discovery)";
+  std::string out;
+  for (const std::string& p : o.peers) out += (out.empty() ? "" : ", ") + p;
+  return out;
+}
+
+// Waits for the other side's session digest, saying so at the start and every 10 s; on the
+// timeout, the likely causes (exit 1).
+std::optional<transport::SessionDigest> wait_for_peer_talking(transport::Endpoint& ep,
+                                                              const SideOptions& o) {
+  const char* name = to_string(o.side);
+  const char* other_name = to_string(other(o.side));
+  using std::chrono::milliseconds;
+  const milliseconds timeout(static_cast<long>(o.wait_timeout_s * 1000));
+  const milliseconds every(10'000);
+  for (milliseconds waited(0); waited < timeout; waited += every) {
+    const std::string when =
+        waited.count() == 0
+            ? ", giving up after " + std::to_string(std::lround(o.wait_timeout_s)) + " s"
+            : "; " + std::to_string(waited.count() / 1000) + " s so far";
+    if (!o.quiet)
+      std::fprintf(stderr, "%s: waiting for the %s on domain %d, peers %s (Ctrl-C to stop%s)\n",
+                   name, other_name, o.domain, peers_text(o).c_str(), when.c_str());
+    if (auto peer = ep.wait_for_peer(std::min(every, timeout - waited), *o.stop)) return peer;
+    if (o.stop->load()) return std::nullopt;
+  }
+  // RTPS default ports (Fast DDS): 7400 + 250 domain + {0, 1} multicast, + {10, 11} + 2 p unicast
+  // for participant p of the host (the two sides on one host: p = 0, 1).
+  const int base = 7400 + 250 * o.domain;
+  std::fprintf(stderr,
+               "%s: the %s did not appear within %.0f s (domain %d, peers %s). Likely causes:\n"
+               "  - the %s runs on another --domain (this side: %d);\n"
+               "  - one side uses DDS-Security and the other not (this side: %s);\n"
+               "  - a wrong --peer (it takes the %s's address) or --interface (this side's own "
+               "address);\n"
+               "  - a firewall between the hosts dropping the RTPS ports of domain %d: UDP %d-%d "
+               "(multicast discovery) and %d-%d (unicast, participants 0 and 1 of a host).\n",
+               name, other_name, o.wait_timeout_s, o.domain, peers_text(o).c_str(), other_name,
+               o.domain, o.security.enabled ? "secured, --security-dir or the scenario's security"
+                                            : "not secured",
+               other_name, o.domain, base, base + 1, base + 10, base + 13);
+  return std::nullopt;
+}
+
 }  // namespace
 
 SessionPlan establish_session(transport::Endpoint& ep, transport::SessionDigest& mine,
                               const SideOptions& o) {
   const bool master = o.side == Side::kMaster;
   const char* name = to_string(o.side);
-  const char* other_name = to_string(other(o.side));
   const config::Scenario& sc = o.scenario;
   const double h = sc.simulation.step_s;
   const std::int64_t steps = std::llround(sc.simulation.duration_s / h);
   const std::int64_t period_ns = std::llround(h * 1e9);
   const auto timeout = std::chrono::milliseconds(static_cast<long>(o.wait_timeout_s * 1000));
 
-  if (!o.quiet)
-    std::fprintf(stderr, "%s: waiting for the %s (up to %.0f s)\n", name, other_name,
-                 o.wait_timeout_s);
-  std::optional<transport::SessionDigest> peer = ep.wait_for_peer(timeout, *o.stop);
+  std::optional<transport::SessionDigest> peer = wait_for_peer_talking(ep, o);
   if (o.stop->load()) return leave(130);
-  if (!peer) {
-    std::fprintf(stderr,
-                 "%s: the %s did not appear within %.0f s (domain %d, peers %s); is it running and "
-                 "reachable?\n",
-                 name, other_name, o.wait_timeout_s, o.domain,
-                 o.peers.empty() ? "multicast" : o.peers.front().c_str());
-    return leave(1);
-  }
+  if (!peer) return leave(1);
   if (peer->dof != mine.dof || peer->controller != mine.controller ||
       peer->scenario_hash != mine.scenario_hash) {
     std::fprintf(

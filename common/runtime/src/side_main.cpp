@@ -2,6 +2,7 @@
 #include "teleop/runtime/side_main.hpp"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <ctime>
@@ -75,13 +76,37 @@ int side_main(int argc, char** argv, transport::Side side) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
-  for (const std::string& ip : o.peers) {
+  const auto ipv4 = [](const std::string& ip) {
     unsigned a, b, c, d;
     char tail;
-    if (std::sscanf(ip.c_str(), "%u.%u.%u.%u%c", &a, &b, &c, &d, &tail) != 4 || a > 255 ||
-        b > 255 || c > 255 || d > 255) {
-      std::cerr << "teleop-" << name << ": --peer " << ip
-                << ": expected an IPv4 address like 10.0.0.2\n";
+    return std::sscanf(ip.c_str(), "%u.%u.%u.%u%c", &a, &b, &c, &d, &tail) == 4 && a <= 255 &&
+           b <= 255 && c <= 255 && d <= 255;
+  };
+  for (const auto& [option, list] : {std::pair{"--peer", &o.peers},
+                                     std::pair{"--interface", &o.interfaces}}) {
+    for (const std::string& ip : *list) {
+      if (!ipv4(ip)) {
+        std::cerr << "teleop-" << name << ": " << option << " " << ip
+                  << ": expected an IPv4 address like 10.0.0.2\n";
+        return 2;
+      }
+    }
+  }
+  // Fast DDS filters a whitelist down to the host's addresses, and with none left it waits for
+  // the peer in vain: an address this host does not have is a usage error, said at once.
+  if (!o.interfaces.empty()) {
+    const std::vector<transport::LocalAddress> local = transport::local_ipv4_addresses();
+    for (const std::string& ip : o.interfaces) {
+      if (std::any_of(local.begin(), local.end(),
+                      [&](const transport::LocalAddress& l) { return l.address == ip; }))
+        continue;
+      std::string have;
+      for (const transport::LocalAddress& l : local)
+        have += (have.empty() ? "" : ", ") + l.address + " (" + l.interface + ")";
+      std::cerr << "teleop-" << name << ": --interface " << ip
+                << ": this host has no such IPv4 address; it has "
+                << (have.empty() ? std::string("none that could be listed") : have)
+                << " (--interface takes this side's own address, --peer the " << other << "'s)\n";
       return 2;
     }
   }

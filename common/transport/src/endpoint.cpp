@@ -5,6 +5,9 @@
 
 #include <fastrtps/utils/IPLocator.h>
 
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <netinet/in.h>
 #include <time.h>
 
 #include <cmath>
@@ -374,6 +377,21 @@ struct Endpoint::Impl : dds::DataReaderListener {
     cv.notify_all();
   }
 };
+
+std::vector<LocalAddress> local_ipv4_addresses() {
+  std::vector<LocalAddress> out;
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return out;
+  for (const ifaddrs* a = list; a; a = a->ifa_next) {
+    if (!a->ifa_addr || a->ifa_addr->sa_family != AF_INET) continue;
+    char text[INET_ADDRSTRLEN] = "";
+    const auto* in = reinterpret_cast<const sockaddr_in*>(a->ifa_addr);
+    if (inet_ntop(AF_INET, &in->sin_addr, text, sizeof text))
+      out.push_back({text, a->ifa_name ? a->ifa_name : ""});
+  }
+  freeifaddrs(list);
+  return out;
+}
 
 namespace {
 

@@ -65,6 +65,13 @@ struct EndpointOptions {
   double deadline_in_s = 0.0, deadline_out_s = 0.0;
 };
 
+/// One IPv4 address of this host and its interface's name ("127.0.0.1", "lo").
+struct LocalAddress {
+  std::string address, interface;
+};
+/// This host's IPv4 addresses (getifaddrs), in the system's order; empty when it cannot list them.
+std::vector<LocalAddress> local_ipv4_addresses();
+
 /// Counters the status line and metrics.json show.
 struct EndpointCounters {
   std::uint64_t received = 0, accepted = 0;
