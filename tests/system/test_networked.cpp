@@ -237,6 +237,47 @@ TEST(Networked, FiguresWithoutDataAreNotZero) {
   }
 }
 
+// The slave given the master's bundle is told which one it needs (not to make new credentials
+// into it: that would be a new, unrelated CA) and how make-pki.sh lays its output out. The
+// check reads the files only for their presence, so empty files in make-pki.sh's layout do.
+TEST(Networked, TheWrongCredentialBundleNamesTheRightOne) {
+  const fs::path pki = teleop::testing::fresh_dir("networked", "bundles") / "pki";
+  for (const char* side : {"master", "slave"}) {
+    const fs::path host = pki / "hosts" / side;
+    fs::create_directories(host);
+    for (const std::string& f : {std::string("ca.pem"), std::string("permissions_ca.pem"),
+                                 std::string("governance.smime"), std::string("permissions.smime"),
+                                 std::string(side) + ".pem", std::string(side) + ".key"})
+      std::ofstream(host / f) << "x\n";
+  }
+  const std::string slave = std::string(TELEOP_SLAVE_BIN) + " --scenario " + kCase1;
+  CommandResult r = run(slave + " --security-dir " + (pki / "hosts" / "master").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  for (const std::string& want :
+       {std::string("slave.pem' (No such file or directory)"),
+        (pki / "hosts" / "master").string() + " holds the master's credentials (master.pem), " +
+            "not the slave's: the slave needs its own bundle, --security-dir " +
+            (pki / "hosts" / "slave").string(),
+        std::string("make-pki.sh PKI writes one bundle per host, PKI/hosts/master/ and "
+                    "PKI/hosts/slave/")}) {
+    EXPECT_NE(r.output.find(want), std::string::npos) << want << "\n" << r.output;
+  }
+  EXPECT_EQ(r.output.find("make-pki.sh " + pki.string()), std::string::npos) << r.output;
+  // Nothing there: make them, into a new directory.
+  r = run(slave + " --security-dir " + (pki / "none").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("there are no credentials in " + (pki / "none").string() +
+                          ": make them with deploy/security/make-pki.sh PKI (a new directory)"),
+            std::string::npos)
+      << r.output;
+  // Its own bundle with a file missing.
+  fs::remove(pki / "hosts" / "slave" / "governance.smime");
+  r = run(slave + " --security-dir " + (pki / "hosts" / "slave").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("signed governance document"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("is not a whole bundle"), std::string::npos) << r.output;
+}
+
 TEST(Networked, MismatchedScenariosRefuseEachOther) {
   fs::create_directories(kOut);
   std::ifstream in(kCase1);

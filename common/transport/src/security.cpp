@@ -8,9 +8,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <memory>
 #include <stdexcept>
+#include <utility>
 
 namespace teleop::transport {
 
@@ -23,17 +25,59 @@ std::string absolute(const std::string& path) {
   return std::string(cwd.get()) + "/" + path;
 }
 
-void check_readable(const std::string& path, const char* what, const std::string& dir) {
+// How deploy/security/make-pki.sh PKI lays its output out, for the messages below.
+std::string pki_layout(const std::string& side) {
+  return "one bundle per host, PKI/hosts/master/ and "
+         "PKI/hosts/slave/ (ca.pem, permissions_ca.pem, governance.smime, permissions.smime and "
+         "that side's <side>.pem, <side>.key), and every file of both in PKI/ itself (one host "
+         "running both sides); the " +
+         side + " takes --security-dir PKI/hosts/" + side + " (or PKI)";
+}
+
+bool readable(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f) {
-    std::fclose(f);
-    return;
+  if (f) std::fclose(f);
+  return f != nullptr;
+}
+
+// The first file of `f` that cannot be read, as a message saying which bundle this side needs;
+// empty when all can.
+std::string unreadable(const SecurityFiles& f, const std::string& dir, const std::string& id) {
+  const std::pair<const std::string*, const char*> files[] = {
+      {&f.identity_ca, "identity CA certificate"},
+      {&f.identity_certificate, "identity certificate"},
+      {&f.private_key, "private key"},
+      {&f.permissions_ca, "permissions CA certificate"},
+      {&f.governance, "signed governance document"},
+      {&f.permissions, "signed permissions document"}};
+  for (const auto& [path, what] : files) {
+    if (readable(*path)) continue;
+    const int err = errno;  // fopen's
+    std::string msg = "security: cannot read the " + std::string(what) + " '" + *path + "' (" +
+                      std::strerror(err) + ")";
+    // The other side's bundle given to this one (pki/hosts/master for the slave): name the right
+    // one rather than suggest making new credentials into it (a new, unrelated CA).
+    const std::string other = id == "master" ? "slave" : id == "slave" ? "master" : "";
+    std::string given = dir;
+    while (given.size() > 1 && given.back() == '/') given.pop_back();
+    const std::filesystem::path here(given);
+    if (!other.empty() && path == &f.identity_certificate &&
+        readable((here / (other + ".pem")).string())) {
+      msg += "; " + given + " holds the " + other + "'s credentials (" + other +
+             ".pem), not the " + id + "'s: the " + id + " needs its own bundle";
+      const std::filesystem::path sibling = here.parent_path() / id;
+      if (here.filename() == other && readable((sibling / (id + ".pem")).string()))
+        msg += ", --security-dir " + sibling.string();
+      return msg + ". deploy/security/make-pki.sh PKI writes " + pki_layout(id);
+    }
+    if (!readable(f.identity_ca) && !readable(f.identity_certificate))
+      return msg + "; there are no credentials in " + given +
+             ": make them with deploy/security/make-pki.sh PKI (a new directory); it writes " +
+             pki_layout(id);
+    return msg + "; " + given + " is not a whole bundle: deploy/security/make-pki.sh PKI writes " +
+           pki_layout(id);
   }
-  const int err = errno;
-  throw std::runtime_error("security: cannot read the " + std::string(what) + " '" + path + "' (" +
-                           std::strerror(err) + "); create the credentials with " +
-                           "deploy/security/make-pki.sh " + (dir.empty() ? "DIR" : dir) +
-                           " and point the security dir at it (or at its hosts/<side>/)");
+  return "";
 }
 
 }  // namespace
@@ -62,12 +106,8 @@ SecurityFiles check_security_files(const SecurityOptions& s, const std::string& 
     throw std::runtime_error("security: no identity name (neither identity nor side given)");
   }
   const SecurityFiles f = security_files(s, side_name);
-  check_readable(f.identity_ca, "identity CA certificate", s.dir);
-  check_readable(f.identity_certificate, "identity certificate", s.dir);
-  check_readable(f.private_key, "private key", s.dir);
-  check_readable(f.permissions_ca, "permissions CA certificate", s.dir);
-  check_readable(f.governance, "signed governance document", s.dir);
-  check_readable(f.permissions, "signed permissions document", s.dir);
+  const std::string id = s.identity.empty() ? side_name : s.identity;
+  if (const std::string msg = unreadable(f, s.dir, id); !msg.empty()) throw std::runtime_error(msg);
   return f;
 }
 
