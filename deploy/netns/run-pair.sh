@@ -9,7 +9,8 @@
 #
 # Writes OUT_DIR/master/ and OUT_DIR/slave/ (recording.pb, metrics.json, side.json,
 # packets_in.csv), each side's stderr into OUT_DIR/master.log and OUT_DIR/slave.log, and the
-# namespaces' names, addresses and veth/loopback packet counters into OUT_DIR/netns.txt; then
+# namespaces' names, addresses and veth/loopback packet counters into OUT_DIR/netns.txt (also when
+# the run is interrupted: run=stopped there, run=finished after a normal end); then
 # `teleop-report OUT_DIR --out REPORT_DIR` merges them.
 #
 # Environment: SCENARIO (default deploy/scenarios/case1_free_motion.pbtxt), RUN_PAIR_TIMEOUT
@@ -86,6 +87,34 @@ ip_s=$subnet.2
 made_m=0
 made_s=0
 
+# What crossed the "wire": the veth and loopback counters of both namespaces, into
+# OUT_DIR/netns.txt, once, before the namespaces go: after a normal end (below), or on any
+# other exit (Ctrl-C, a failure) as the first pair_at_exit command, with what there is then.
+netns_ready=0
+netns_written=0
+counter() { ip netns exec "$1" cat "/sys/class/net/$2/statistics/$3" 2>/dev/null || echo 0; }
+# shellcheck disable=SC2317  # invoked through pair_at_exit too
+write_netns_txt() {  # how the run ended: finished or stopped
+  if [ "$netns_ready" -ne 1 ] || [ "$netns_written" -eq 1 ]; then return 0; fi
+  netns_written=1
+  {
+    echo "run=$1"
+    echo "master_ns=$ns_m"
+    echo "master_ip=$ip_m"
+    echo "slave_ns=$ns_s"
+    echo "slave_ip=$ip_s"
+    for c in tx_packets rx_packets tx_bytes rx_bytes; do
+      echo "master_veth_$c=$(counter "$ns_m" "$veth_m" "$c")"
+      echo "slave_veth_$c=$(counter "$ns_s" "$veth_s" "$c")"
+      echo "master_lo_$c=$(counter "$ns_m" lo "$c")"
+      echo "slave_lo_$c=$(counter "$ns_s" lo "$c")"
+    done
+  } >"$out/netns.txt"
+  echo "$me: veth $veth_m (master) sent $(counter "$ns_m" "$veth_m" tx_packets) and received" \
+    "$(counter "$ns_m" "$veth_m" rx_packets) packets; counters in $out/netns.txt"
+}
+pair_at_exit write_netns_txt stopped
+
 # After pair.sh has stopped and reaped both sides (it runs this last, on any exit).
 # shellcheck disable=SC2317  # invoked through pair_at_exit
 remove_namespaces() {
@@ -147,6 +176,7 @@ fi
 
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
+netns_ready=1
 echo "$me: master in netns $ns_m ($ip_m), slave in netns $ns_s ($ip_s), veth $veth_m<->$veth_s"
 echo "$me: logs $out/master.log, $out/slave.log; outputs $out/master, $out/slave"
 
@@ -161,22 +191,7 @@ timed_out=$PAIR_TIMED_OUT
 first_fail=$PAIR_FAILED
 echo "$me: master exited $rc_m, slave exited $rc_s"
 
-# What crossed the "wire": the veth and loopback counters of both namespaces, before they go.
-counter() { ip netns exec "$1" cat "/sys/class/net/$2/statistics/$3" 2>/dev/null || echo 0; }
-{
-  echo "master_ns=$ns_m"
-  echo "master_ip=$ip_m"
-  echo "slave_ns=$ns_s"
-  echo "slave_ip=$ip_s"
-  for c in tx_packets rx_packets tx_bytes rx_bytes; do
-    echo "master_veth_$c=$(counter "$ns_m" "$veth_m" "$c")"
-    echo "slave_veth_$c=$(counter "$ns_s" "$veth_s" "$c")"
-    echo "master_lo_$c=$(counter "$ns_m" lo "$c")"
-    echo "slave_lo_$c=$(counter "$ns_s" lo "$c")"
-  done
-} >"$out/netns.txt"
-echo "$me: veth $veth_m (master) sent $(counter "$ns_m" "$veth_m" tx_packets) and received" \
-  "$(counter "$ns_m" "$veth_m" rx_packets) packets; counters in $out/netns.txt"
+write_netns_txt finished
 
 for side in master slave; do
   if [ -s "$out/$side.log" ]; then

@@ -33,11 +33,14 @@ teleop_netns_test(netns_two_hosts_secured 1)
 
 # pair_lib_sigint: a script that starts a pair through deploy/lib/pair.sh, SIGINT in the middle of
 #   the run: it exits 130, both sides are gone, their files are complete (side.json, metrics.json,
-#   recordings with footers). soak_sigint: the same for tests/stress/soak.sh.
+#   recordings with footers). soak_sigint: the same for tests/stress/soak.sh. netns_pair_sigint:
+#   the same for deploy/netns/run-pair.sh, which also writes netns.txt with what it had (root only).
 #   (tests/system/pair_sigint_test.sh; about 10 s each.)
-foreach(kind lib soak)
+foreach(kind lib soak netns)
   if(kind STREQUAL "lib")
     set(name pair_lib_sigint)
+  elseif(kind STREQUAL "netns")
+    set(name netns_pair_sigint)
   else()
     set(name soak_sigint)
   endif()
@@ -45,6 +48,6 @@ foreach(kind lib soak)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pair_sigint_test.sh ${kind}
             ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/${name})
   set_tests_properties(${name} PROPERTIES
-    LABELS system TIMEOUT 180 RUN_SERIAL TRUE
+    LABELS system TIMEOUT 180 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
     REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>;$<TARGET_FILE:teleop-report>")
 endforeach()

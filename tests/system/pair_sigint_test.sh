@@ -5,16 +5,19 @@
 # output directory); both sides' files are complete (side.json and metrics.json written, side.json
 # says a signal stopped the side, teleop-report reads both recordings to their footers).
 #
-#   tests/system/pair_sigint_test.sh lib|soak BUILD_DIR OUT_DIR
+#   tests/system/pair_sigint_test.sh lib|soak|netns BUILD_DIR OUT_DIR
 #
 # lib: a small driver (written into OUT_DIR) that sources pair.sh, starts a 60 s Case 1 pair and
-# calls pair_wait. soak: tests/stress/soak.sh --minutes 1 --floor-seconds 0.
+# calls pair_wait. soak: tests/stress/soak.sh --minutes 1 --floor-seconds 0. netns:
+# deploy/netns/run-pair.sh with a 60 s run (root only, else exit 77); also checks that it wrote
+# netns.txt with what it had (run=stopped, the veth counters) and removed both namespaces.
 # Exit 0 when every check holds, 1 otherwise, 2 on bad usage.
 set -euo pipefail
 me=pair_sigint_test
-what=${1:?usage: pair_sigint_test.sh lib|soak BUILD_DIR OUT_DIR}
-build=$(cd "${2:?usage: pair_sigint_test.sh lib|soak BUILD_DIR OUT_DIR}" && pwd)
-out=${3:?usage: pair_sigint_test.sh lib|soak BUILD_DIR OUT_DIR}
+usage="usage: pair_sigint_test.sh lib|soak|netns BUILD_DIR OUT_DIR"
+what=${1:?$usage}
+build=$(cd "${2:?$usage}" && pwd)
+out=${3:?$usage}
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 repo=$(cd "$here/../.." && pwd)
 report_bin=$build/common/tools/teleop-report
@@ -46,7 +49,16 @@ EOF
     cmd=(bash "$repo/tests/stress/soak.sh" --build "$build" --out "$out/soak" --minutes 1
          --floor-seconds 0 --domain $(( 200 + $$ % 30 )))
     ;;
-  *) echo "$me: first argument '$what': expected lib or soak" >&2; exit 2 ;;
+  netns)
+    if [ "$(id -u)" -ne 0 ]; then
+      echo "$me: skipped: netns needs root to create network namespaces (uid $(id -u))"
+      exit 77
+    fi
+    run=$out/run
+    cmd=(env RUN_PAIR_TIMEOUT=150 bash "$repo/deploy/netns/run-pair.sh" "$build" "$run"
+         --duration 60 --quiet --wait-timeout 30)
+    ;;
+  *) echo "$me: first argument '$what': expected lib, soak or netns" >&2; exit 2 ;;
 esac
 
 # Job control on: a background job then keeps SIGINT (without it bash starts the script with
@@ -74,6 +86,15 @@ for _ in $(seq 900); do
   kill -0 "$script" 2>/dev/null || break
   sleep 0.1
 done
+if [ $started = 0 ] && ! kill -0 "$script" 2>/dev/null; then
+  rc=0
+  wait "$script" || rc=$?
+  if [ "$rc" = 77 ]; then
+    echo "$me: skipped: the script could not run here (exit 77):"
+    sed 's/^/  | /' "$out/script.log"
+    exit 77
+  fi
+fi
 check "both sides are in their run (recordings past 64 kB)" test $started = 1
 sleep 2
 # The sides' PIDs: the children of the script (soak.sh) or what the driver wrote down.
@@ -120,6 +141,19 @@ if [ -s "$run/master/side.json" ] && [ -s "$run/slave/side.json" ]; then
   "$report_bin" "$run" --out "$out/report" > "$out/report.log" 2>&1 || rrc=$?
   check "teleop-report reads the interrupted run (exit $rrc)" test $rrc = 0
   check "both recordings end with their footer" bash -c "! grep -q -E 'truncated|unfinished' '$out/report.log'"
+fi
+if [ "$what" = netns ]; then
+  nt=$run/netns.txt
+  check "run-pair.sh wrote netns.txt though interrupted" test -s "$nt"
+  if [ -s "$nt" ]; then
+    check "netns.txt says the run was stopped" grep -qx "run=stopped" "$nt"
+    tx=$(sed -n 's/^master_veth_tx_packets=//p' "$nt")
+    check "netns.txt has the veth counters (master sent ${tx:-no} packets)" \
+      awk -v n="${tx:-0}" 'BEGIN { exit !(n > 100) }'
+    for ns in $(sed -n 's/^\(master\|slave\)_ns=//p' "$nt"); do
+      check "namespace $ns is gone" bash -c "! ip netns list | grep -qw '$ns'"
+    done
+  fi
 fi
 if [ $fail != 0 ]; then
   for side in master slave; do
