@@ -203,24 +203,20 @@ TEST(BadInput, ConfigProblemsExitTwoWithOneLineEach) {
             std::string::npos)
       << r.output;
 
-  // A range error names the field as the file writes it; a typo gets the nearest field.
+  // A typo gets the nearest field; a range error names the field as the file writes it.
+  const auto rejected_saying = [&](const std::string& scenario, const std::string& want) {
+    std::ofstream(bad) << scenario;
+    const CommandResult c = run(std::string(TELEOP_SIM_BIN) + " --scenario " + bad.string());
+    EXPECT_EQ(c.exit_code, 2) << c.output;
+    EXPECT_NE(c.output.find(want), std::string::npos) << want << "\n" << c.output;
+  };
   text = slurp(kScenarios + "case1_free_motion.pbtxt");
   text.replace(text.find("channel: PAPER"), 14, "channel: PACKET");
-  text.replace(text.find("forward  { paper_jitter"), 23, "forward { uniform { lo_s: 0.3 hi_s: 0.1 } paper_jiter");
-  std::ofstream(bad) << text;
-  r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + bad.string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("has no field named \"paper_jiter\"; did you mean \"paper_jitter\"?"),
-            std::string::npos)
-      << r.output;
-  const std::string typo = " paper_jiter { base_s: 0.4 amplitude_s: 0.3 omega_rad_s: 2 }";
-  text.replace(text.find(typo), typo.size(), "");
-  std::ofstream(bad) << text;
-  r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + bad.string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("network.forward.uniform.hi_s = 0.1: must be >= uniform.lo_s = 0.3"),
-            std::string::npos)
-      << r.output;
+  const std::string paper = "paper_jitter { base_s: 0.4 amplitude_s: 0.3 omega_rad_s: 2 }";
+  text.replace(text.find(paper), paper.size(), "paper_jiter { }");
+  rejected_saying(text, "has no field named \"paper_jiter\"; did you mean \"paper_jitter\"?");
+  text.replace(text.find("paper_jiter { }"), 15, "uniform { lo_s: 0.3 hi_s: 0.1 }");
+  rejected_saying(text, "network.forward.uniform.hi_s = 0.1: must be >= uniform.lo_s = 0.3");
 
   r = run(std::string(TELEOP_SIM_BIN) + " --scenario x --controller pid");
   EXPECT_EQ(r.exit_code, 2) << r.output;
