@@ -97,8 +97,11 @@ int main(int argc, char** argv) {
                    figure_text(m.max_error_late_rad, "%.4g rad").c_str(), m.peak_torque_nm,
                    m.torque_tv_rate_nm_per_s, out_dir.c_str());
     }
-    for (const std::string& w : teleop::metrics::empty_figure_warnings(r.metrics))
-      std::fprintf(stderr, "teleop-sim: warning: %s\n", w.c_str());
+    // Interrupted, an empty late window is expected: the summary said why.
+    if (!r.interrupted) {
+      for (const std::string& w : teleop::metrics::empty_figure_warnings(r.metrics))
+        std::fprintf(stderr, "teleop-sim: warning: %s\n", w.c_str());
+    }
     if (r.interrupted) return 130;  // the summary said so; the outputs hold the steps run
     return r.metrics.bounded ? 0 : 1;
   } catch (const teleop::ConfigError& e) {
