@@ -225,6 +225,32 @@ TEST(BadInput, ConfigProblemsExitTwoWithOneLineEach) {
   EXPECT_NE(r.output.find("--scenario"), std::string::npos);
 }
 
+// A 10 s run with late_from_s 10 has an empty late window: n/a with a warning in teleop-sim's
+// and teleop-report's output, null in both metrics.json, and still bounded (exit 0).
+TEST(Metrics, AnEmptyLateWindowIsNullAndNaNotZero) {
+  const fs::path dir = kOut / "empty-late";
+  fs::remove_all(dir);
+  const CommandResult r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + kScenarios +
+                              "case1_free_motion.pbtxt --duration 10 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("rms_error_late n/a (t >= 10 s), max_error_late n/a,"),
+            std::string::npos)
+      << r.output;
+  const std::string warning = "warning: no step at t >= 10 s (late_from_s) in this 10 s run";
+  EXPECT_NE(r.output.find("teleop-sim: " + warning), std::string::npos) << r.output;
+  const CommandResult rep = run(std::string(TELEOP_REPORT_BIN) + " " + dir.string() + " --out " +
+                                (dir / "report").string());
+  ASSERT_EQ(rep.exit_code, 0) << rep.output;
+  EXPECT_NE(rep.output.find(dir.string() + ": " + warning), std::string::npos) << rep.output;
+  for (const fs::path& m : {dir / "metrics.json", dir / "report" / "aftc" / "metrics.json"}) {
+    const Json j = teleop::json::read_json_file(m.string());
+    EXPECT_EQ(j["rms_error_late_rad"].type, Json::Type::kNull) << m;
+    EXPECT_EQ(j["max_error_late_rad"].type, Json::Type::kNull) << m;
+    EXPECT_TRUE(j["bounded"].b) << m;
+    EXPECT_GT(j["delay_fwd_ms"]["p50"].num(), 0.0) << m << ": both directions have data here";
+  }
+}
+
 TEST(Bounds, JsonHasTheSpecValuesForTheDefaults) {
   const CommandResult r = run(std::string(TELEOP_BOUNDS_BIN) + " --scenario " + kScenarios +
                               "case1_free_motion.pbtxt --json");
