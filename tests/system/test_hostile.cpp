@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -260,17 +261,22 @@ void peer_exit(const char* victim, const char* signal, int dom) {
   const std::string victim_last = last_line(vlog);
   const std::string survivor_last = last_line(dir / (std::string(survivor) + ".log"));
   char want[160];
-  std::snprintf(want, sizeof want, "%s: interrupted at t = %.1f s by SIG%s, ", victim,
-                (v["steps"].num() - 1) * 1e-3, signal);
+  const double victim_t = (v["first_step"].num() + v["steps"].num() - 1) * 1e-3;  // its last step
+  std::snprintf(want, sizeof want, "%s: interrupted at t = %.1f s by SIG%s, ", victim, victim_t,
+                signal);
   EXPECT_EQ(victim_last.rfind(want, 0), 0u) << want << "\n" << victim_last;
-  EXPECT_EQ(victim_last.find("rms_error_late"), std::string::npos) << victim_last;
+  if (victim_t < 10.0) {  // always, unless it joined late
+    EXPECT_EQ(victim_last.find("rms_error_late"), std::string::npos) << victim_last;
+  }
   EXPECT_EQ(survivor_last.rfind(std::string(survivor) + ": done, ", 0), 0u) << survivor_last;
   std::snprintf(want, sizeof want, "; the %s went at t = %.1f s (%s) and this side held for %.1f s, "
                 "to the end of its run", victim, s["peer_gone"]["t_s"].num(),
                 s["peer_gone"]["reason"].str.c_str(), s["peer_gone"]["held_s"].num());
   EXPECT_NE(survivor_last.find(want), std::string::npos) << want << "\n" << survivor_last;
-  // It held from about the notice to the end of the run.
-  EXPECT_NEAR(s["peer_gone"]["held_s"].num(), kDuration - s["peer_gone"]["t_s"].num(), 0.1);
+  // It held from about the notice (or its own first step, joining late) to the end of the run.
+  EXPECT_NEAR(s["peer_gone"]["held_s"].num(),
+              kDuration - std::max(s["peer_gone"]["t_s"].num(), s["first_step"].num() * 1e-3),
+              0.1);
   EXPECT_TRUE(s["peer_gone"]["held_to_end"].b);
   EXPECT_GE(s["safety"]["hold_entries"].num(), 1);
   EXPECT_GE(notice_to_hold_ms, 0.0);

@@ -124,10 +124,10 @@ TEST(NetworkOverride, BadFileExits2NamingTheFileAndTheField) {
   CommandResult r = run(kSim + " --scenario " + kCase1 + " --network " + bad.string() +
                         " --out " + (d / "out").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find(bad.string() + ": network.forward.delay.constant_s = -0.1: "),
+  EXPECT_NE(r.output.find(bad.string() + ": network.forward.constant.delay_s = -0.1: "),
             std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find(bad.string() + ": network.backward.delay.uniform_hi_s = 0.1: "),
+  EXPECT_NE(r.output.find(bad.string() + ": network.backward.uniform.hi_s = 0.1: "),
             std::string::npos)
       << r.output;
   EXPECT_FALSE(fs::exists(d / "out" / "metrics.json"));
@@ -142,7 +142,7 @@ TEST(NetworkOverride, BadFileExits2NamingTheFileAndTheField) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find(scen.string() + ": slave.q0_rad: has 1 values"), std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find(bad.string() + ": network.forward.delay.constant_s"), std::string::npos)
+  EXPECT_NE(r.output.find(bad.string() + ": network.forward.constant.delay_s"), std::string::npos)
       << r.output;
 
   // Anything but one network block is refused, naming the file.
@@ -166,7 +166,7 @@ TEST(NetworkOverride, BadFileExits2NamingTheFileAndTheField) {
     r = run(std::string(bin) + " --scenario " + kCase1 + " --network " + bad.string() +
             " --domain " + std::to_string(domain(3)) + " --out " + (d / "side").string());
     EXPECT_EQ(r.exit_code, 2) << bin << "\n" << r.output;
-    EXPECT_NE(r.output.find(bad.string() + ": network.forward.delay.constant_s = -0.1: "),
+    EXPECT_NE(r.output.find(bad.string() + ": network.forward.constant.delay_s = -0.1: "),
               std::string::npos)
         << bin << "\n" << r.output;
   }

@@ -611,7 +611,8 @@ TEST(LinkTrace, MalformedLinesNameFileAndLine) {
 TEST(LinkTrace, MissingFile) {
   const std::string path = temp_path("does_not_exist.csv");
   std::remove(path.c_str());
-  EXPECT_EQ(config_error([&] { load_trace(path); }), path + ": cannot open");
+  EXPECT_EQ(config_error([&] { load_trace(path); }),
+            path + ": cannot open (No such file or directory)");
 }
 
 TEST(LinkTrace, SaveRejectsRowsThatCannotBeLoaded) {
