@@ -192,6 +192,104 @@ TEST(Networked, SecuredPairRunsCase1AndMissingCredentialsExitTwo) {
   EXPECT_NE(miss.output.find("make-pki.sh"), std::string::npos) << miss.output;
 }
 
+// Figures without data say so: before the first sample the status line shows "no sample yet"
+// (not dT_est 0.0 ms); a 3 s run has no late window (t >= 10 s), so the late figures are n/a with
+// a warning and null in metrics.json; each side's metrics.json has the direction it does not
+// receive as null. A constant 0.7 s each way: the first status line (within 0.5 s of the start)
+// falls before the first sample. (Longer, the session handshake, delayed too, would miss the
+// master's start time of now + 1 s.)
+TEST(Networked, FiguresWithoutDataAreNotZero) {
+  const fs::path dir = teleop::testing::fresh_dir("networked", "no-data");
+  const fs::path net = dir / "constant.pbtxt";
+  std::ofstream(net) << "network {\n  forward { constant { delay_s: 0.7 } }\n"
+                        "  backward { constant { delay_s: 0.7 } }\n  channel: PACKET\n}\n";
+  const std::string common = " --scenario " + kCase1 + " --network " + net.string() +
+                             " --domain " + std::to_string(domain(7)) +
+                             " --peer 127.0.0.1 --interface 127.0.0.1 --wait-timeout 30" +
+                             " --duration 3";
+  const CommandResult r =
+      run(std::string(TELEOP_SLAVE_BIN) + common + " --out " + (dir / "slave").string() + " 2> " +
+          (dir / "slave.log").string() + " & s=$!; " + TELEOP_MASTER_BIN + common + " --out " +
+          (dir / "master").string() + " 2> " + (dir / "master.log").string() +
+          "; m=$?; wait $s; e=$?; echo exit-codes $m $e");
+  ASSERT_NE(r.output.find("exit-codes 0 0"), std::string::npos) << r.output;
+  for (const char* side : {"master", "slave"}) {
+    std::ifstream in(dir / (std::string(side) + ".log"));
+    std::string line, last, warning;
+    int before_first = 0, with_estimate = 0;
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      last = line;
+      if (line.find(std::string(side) + ": warning: no step at t >= 10 s") == 0) warning = line;
+      if (line.find("|e|max") == std::string::npos) continue;  // not a status line
+      EXPECT_EQ(line.find("dT_est    0.0 ms"), std::string::npos) << line;
+      if (line.find("  rx 0  ") != std::string::npos) {
+        EXPECT_NE(line.find("dT_est no sample yet  "), std::string::npos) << line;
+        ++before_first;
+      } else {
+        const std::size_t at = line.find("dT_est ");
+        ASSERT_NE(at, std::string::npos) << line;
+        EXPECT_NEAR(std::strtod(line.c_str() + at + 7, nullptr), 700.0, 5.0) << line;
+        ++with_estimate;
+      }
+    }
+    EXPECT_GE(before_first, 1) << side;
+    EXPECT_GE(with_estimate, 1) << side;
+    EXPECT_NE(warning.find("rms_error_late_rad and max_error_late_rad are n/a"), std::string::npos)
+        << side << ": " << warning;
+    EXPECT_EQ(last.rfind(std::string(side) + ": done, 3000 steps, ", 0), 0u) << last;
+    EXPECT_NE(last.find("rms_error_late n/a (this side)"), std::string::npos) << last;
+    const Json m = teleop::json::read_json_file((dir / side / "metrics.json").string());
+    EXPECT_EQ(m["rms_error_late_rad"].type, Json::Type::kNull) << side;
+    EXPECT_EQ(m["max_error_late_rad"].type, Json::Type::kNull) << side;
+    const bool master = std::string(side) == "master";
+    EXPECT_EQ(m[master ? "delay_fwd_ms" : "delay_bwd_ms"].type, Json::Type::kNull) << side;
+    EXPECT_EQ(m[master ? "age_fwd_ms" : "age_bwd_ms"].type, Json::Type::kNull) << side;
+    EXPECT_NEAR(m[master ? "delay_bwd_ms" : "delay_fwd_ms"]["p50"].num(), 700.0, 5.0) << side;
+  }
+}
+
+// The slave given the master's bundle is told which one it needs (not to make new credentials
+// into it: that would be a new, unrelated CA) and how make-pki.sh lays its output out. The
+// check reads the files only for their presence, so empty files in make-pki.sh's layout do.
+TEST(Networked, TheWrongCredentialBundleNamesTheRightOne) {
+  const fs::path pki = teleop::testing::fresh_dir("networked", "bundles") / "pki";
+  for (const char* side : {"master", "slave"}) {
+    const fs::path host = pki / "hosts" / side;
+    fs::create_directories(host);
+    for (const std::string& f : {std::string("ca.pem"), std::string("permissions_ca.pem"),
+                                 std::string("governance.smime"), std::string("permissions.smime"),
+                                 std::string(side) + ".pem", std::string(side) + ".key"})
+      std::ofstream(host / f) << "x\n";
+  }
+  const std::string slave = std::string(TELEOP_SLAVE_BIN) + " --scenario " + kCase1;
+  CommandResult r = run(slave + " --security-dir " + (pki / "hosts" / "master").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  for (const std::string& want :
+       {std::string("slave.pem' (No such file or directory)"),
+        (pki / "hosts" / "master").string() + " holds the master's credentials (master.pem), " +
+            "not the slave's: the slave needs its own bundle, --security-dir " +
+            (pki / "hosts" / "slave").string(),
+        std::string("make-pki.sh PKI writes one bundle per host, PKI/hosts/master/ and "
+                    "PKI/hosts/slave/")}) {
+    EXPECT_NE(r.output.find(want), std::string::npos) << want << "\n" << r.output;
+  }
+  EXPECT_EQ(r.output.find("make-pki.sh " + pki.string()), std::string::npos) << r.output;
+  // Nothing there: make them, into a new directory.
+  r = run(slave + " --security-dir " + (pki / "none").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("there are no credentials in " + (pki / "none").string() +
+                          ": make them with deploy/security/make-pki.sh PKI (a new directory)"),
+            std::string::npos)
+      << r.output;
+  // Its own bundle with a file missing.
+  fs::remove(pki / "hosts" / "slave" / "governance.smime");
+  r = run(slave + " --security-dir " + (pki / "hosts" / "slave").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("signed governance document"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("is not a whole bundle"), std::string::npos) << r.output;
+}
+
 TEST(Networked, MismatchedScenariosRefuseEachOther) {
   fs::create_directories(kOut);
   std::ifstream in(kCase1);
@@ -222,15 +320,46 @@ TEST(Networked, BadCommandLineExitsTwo) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   r = run(std::string(TELEOP_SLAVE_BIN) + " --scenario " + kCase1 + " --domain 999");
   EXPECT_EQ(r.exit_code, 2) << r.output;
+  // An --interface address this host does not have: exit 2 at once, listing the ones it has
+  // (before, Fast DDS filtered it out and the side waited for its peer in vain).
+  r = run(std::string(TELEOP_MASTER_BIN) + " --scenario " + kCase1 +
+          " --interface 203.0.113.254 --wait-timeout 30 --out " + (kOut / "no-interface").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("teleop-master: --interface 203.0.113.254: this host has no such IPv4 "
+                          "address; it has 127.0.0.1 (lo)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("waiting for"), std::string::npos) << r.output;
+  r = run(std::string(TELEOP_SLAVE_BIN) + " --scenario " + kCase1 + " --interface localhost");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--interface localhost: expected an IPv4 address"), std::string::npos)
+      << r.output;
 }
 
+// One side alone says what it waits for, at the start and every 10 s, and on the timeout what
+// is likely wrong, with the RTPS ports of its domain.
 TEST(Networked, PeerNeverComingIsAClearFailure) {
+  const int dom = domain(3);
   const CommandResult r =
       run(std::string(TELEOP_MASTER_BIN) + " --scenario " + kCase1 + " --domain " +
-          std::to_string(domain(3)) + " --peer 127.0.0.1 --interface 127.0.0.1 " +
-          "--wait-timeout 2 --out " + (kOut / "alone").string());
+          std::to_string(dom) + " --peer 127.0.0.1 --interface 127.0.0.1 " +
+          "--wait-timeout 11 --out " + (kOut / "alone").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("the slave did not appear within 2 s"), std::string::npos) << r.output;
+  const std::string waiting = "master: waiting for the slave on domain " + std::to_string(dom) +
+                              ", peers 127.0.0.1 (Ctrl-C to stop";
+  const std::size_t first = r.output.find(waiting + ", giving up after 11 s)\n");
+  ASSERT_NE(first, std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(waiting + "; 10 s so far)\n", first), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("the slave did not appear within 11 s"), std::string::npos) << r.output;
+  const int base = 7400 + 250 * dom;
+  for (const std::string& cause :
+       {std::string("the slave runs on another --domain (this side: ") + std::to_string(dom),
+        std::string("one side uses DDS-Security and the other not (this side: not secured)"),
+        std::string("a wrong --peer"), std::string("--interface"),
+        "UDP " + std::to_string(base) + "-" + std::to_string(base + 1) + " (multicast discovery) and " +
+            std::to_string(base + 10) + "-" + std::to_string(base + 13)}) {
+    EXPECT_NE(r.output.find(cause), std::string::npos) << cause << "\n" << r.output;
+  }
 }
 
 }  // namespace

@@ -198,13 +198,57 @@ TEST(BadInput, ConfigProblemsExitTwoWithOneLineEach) {
 
   r = run(std::string(TELEOP_SIM_BIN) + " --scenario /nonexistent.pbtxt");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.output.find("/nonexistent.pbtxt: cannot open"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/nonexistent.pbtxt: cannot open the scenario file (No such file or "
+                          "directory)"),
+            std::string::npos)
+      << r.output;
+
+  // A typo gets the nearest field; a range error names the field as the file writes it.
+  const auto rejected_saying = [&](const std::string& scenario, const std::string& want) {
+    std::ofstream(bad) << scenario;
+    const CommandResult c = run(std::string(TELEOP_SIM_BIN) + " --scenario " + bad.string());
+    EXPECT_EQ(c.exit_code, 2) << c.output;
+    EXPECT_NE(c.output.find(want), std::string::npos) << want << "\n" << c.output;
+  };
+  text = slurp(kScenarios + "case1_free_motion.pbtxt");
+  text.replace(text.find("channel: PAPER"), 14, "channel: PACKET");
+  const std::string paper = "paper_jitter { base_s: 0.4 amplitude_s: 0.3 omega_rad_s: 2 }";
+  text.replace(text.find(paper), paper.size(), "paper_jiter { }");
+  rejected_saying(text, "has no field named \"paper_jiter\"; did you mean \"paper_jitter\"?");
+  text.replace(text.find("paper_jiter { }"), 15, "uniform { lo_s: 0.3 hi_s: 0.1 }");
+  rejected_saying(text, "network.forward.uniform.hi_s = 0.1: must be >= uniform.lo_s = 0.3");
 
   r = run(std::string(TELEOP_SIM_BIN) + " --scenario x --controller pid");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   r = run(std::string(TELEOP_SIM_BIN) + " --help");
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.output.find("--scenario"), std::string::npos);
+}
+
+// A 10 s run with late_from_s 10 has an empty late window: n/a with a warning in teleop-sim's
+// and teleop-report's output, null in both metrics.json, and still bounded (exit 0).
+TEST(Metrics, AnEmptyLateWindowIsNullAndNaNotZero) {
+  const fs::path dir = kOut / "empty-late";
+  fs::remove_all(dir);
+  const CommandResult r = run(std::string(TELEOP_SIM_BIN) + " --scenario " + kScenarios +
+                              "case1_free_motion.pbtxt --duration 10 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("rms_error_late n/a (t >= 10 s), max_error_late n/a,"),
+            std::string::npos)
+      << r.output;
+  const std::string warning = "warning: no step at t >= 10 s (late_from_s) in this 10 s run";
+  EXPECT_NE(r.output.find("teleop-sim: " + warning), std::string::npos) << r.output;
+  const CommandResult rep = run(std::string(TELEOP_REPORT_BIN) + " " + dir.string() + " --out " +
+                                (dir / "report").string());
+  ASSERT_EQ(rep.exit_code, 0) << rep.output;
+  EXPECT_NE(rep.output.find(dir.string() + ": " + warning), std::string::npos) << rep.output;
+  for (const fs::path& m : {dir / "metrics.json", dir / "report" / "aftc" / "metrics.json"}) {
+    const Json j = teleop::json::read_json_file(m.string());
+    EXPECT_EQ(j["rms_error_late_rad"].type, Json::Type::kNull) << m;
+    EXPECT_EQ(j["max_error_late_rad"].type, Json::Type::kNull) << m;
+    EXPECT_TRUE(j["bounded"].b) << m;
+    EXPECT_GT(j["delay_fwd_ms"]["p50"].num(), 0.0) << m << ": both directions have data here";
+  }
 }
 
 TEST(Bounds, JsonHasTheSpecValuesForTheDefaults) {
@@ -306,8 +350,8 @@ TEST(BadInput, NetworkModelsAreRejectedWithExitTwo) {
                         " --out " + (kOut / "bad_network").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   for (const std::string& want :
-       {std::string("network.forward.delay.constant_s = -0.2"),
-        std::string("network.forward.loss.probability = 1.5"),
+       {std::string("network.forward.constant.delay_s = -0.2"),
+        std::string("network.forward.loss.bernoulli = 1.5"),
         std::string("network.backward.duplicate_probability = -0.1"),
         bad_trace.string() + ":4: expected t_send_s,delay_s or t_send_s,drop, got '1.0,oops'"}) {
     EXPECT_NE(r.output.find(want), std::string::npos) << want << "\n" << r.output;
