@@ -13,7 +13,9 @@
 #include "teleop/report/report.hpp"
 #include "teleop/metrics/merge.hpp"
 #include "teleop/metrics/metrics.hpp"
+#include "teleop/metrics/rt_floor.hpp"
 #include "teleop/metrics/trajectory_csv.hpp"
+#include "teleop/config/scenario.hpp"
 
 namespace fs = std::filesystem;
 
@@ -25,8 +27,9 @@ bool is_networked(const std::string& dir) {
 }
 
 // Each side recorded its own half; metrics::merge_sides joins them on the step time, padding a
-// side that has no record of a step (a restart, an early end), and says so.
-teleop::recording::Contents merge_sides(const std::string& dir, teleop::metrics::NetworkMetrics& net) {
+// side that has no record of a step (a restart, an early end), and says so. `notes` gets what a
+// reader of the report must know.
+teleop::metrics::Merged merge_sides(const std::string& dir, std::vector<std::string>& notes) {
   teleop::recording::Contents m =
       teleop::recording::read((fs::path(dir) / "master" / "recording.pb").string());
   teleop::recording::Contents s =
@@ -42,9 +45,21 @@ teleop::recording::Contents merge_sides(const std::string& dir, teleop::metrics:
     }
   }
   teleop::metrics::Merged merged = teleop::metrics::merge_sides(m, s);
-  for (const std::string& note : merged.notes)
-    std::cerr << "teleop-report: " << dir << ": " << note << "\n";
-  net = merged.network;
+  if (const std::string early = teleop::metrics::ended_early(merged); !early.empty()) {
+    // Why it ended, from its side.json when it wrote one.
+    const bool master_gone = merged.master.last_t < merged.slave.last_t;
+    const fs::path side_json = fs::path(dir) / (master_gone ? "master" : "slave") / "side.json";
+    std::string why = " (no side.json: it did not end cleanly)";
+    if (fs::exists(side_json)) {
+      why.clear();
+      const teleop::json::Json j = teleop::json::read_json_file(side_json.string());
+      if (j.has("stopped") && j["stopped"].has("signal"))
+        why = " (stopped by " + j["stopped"]["signal"].str + ")";
+    }
+    notes.push_back(early + why + "; the " + (master_gone ? "slave" : "master") +
+                    "'s figures cover its whole run");
+  }
+  for (const std::string& note : merged.notes) notes.push_back(note);
   auto loss = [&](const char* side) {
     const fs::path p = fs::path(dir) / side / "packets_in.csv";
     if (!fs::exists(p)) return 0.0;
@@ -53,16 +68,57 @@ teleop::recording::Contents merge_sides(const std::string& dir, teleop::metrics:
     for (const auto& row : rows) drops += row.drop;
     return rows.empty() ? 0.0 : static_cast<double>(drops) / static_cast<double>(rows.size());
   };
-  net.loss_fwd = loss("slave");
-  net.loss_bwd = loss("master");
+  merged.network.loss_fwd = loss("slave");
+  merged.network.loss_bwd = loss("master");
   for (const char* side : {"master", "slave"}) {
     const fs::path p = fs::path(dir) / side / "side.json";
     if (fs::exists(p)) {
-      net.samples_rejected += static_cast<std::uint64_t>(
+      merged.network.samples_rejected += static_cast<std::uint64_t>(
           teleop::json::read_json_file(p.string())["samples_rejected"].num());
     }
   }
-  return merged.run;
+  return merged;
+}
+
+// The scenario's event windows (the operator's pushes, the contacts, the outages) and the run's
+// safety holds, as bands for the figures. Sets `name` to the scenario's name when its text parses.
+std::vector<teleop::report::EventWindow> events_of(const teleop::recording::Contents& c,
+                                                   std::string& name) {
+  std::vector<teleop::report::EventWindow> ev;
+  try {
+    const teleop::config::Scenario sc =
+        teleop::config::parse_scenario(c.header.scenario_text, c.header.scenario_path);
+    name = sc.name;
+    for (const auto& w : sc.op.torque) ev.push_back({w.t_start_s, w.t_end_s, "operator"});
+    for (const auto& w : sc.op.impedance) ev.push_back({w.t_start_s, w.t_end_s, "operator"});
+    for (const auto& w : sc.environment.passive)
+      ev.push_back({w.t_start_s, w.t_end_s, "contact (passive)"});
+    for (const auto& w : sc.environment.torque)
+      ev.push_back({w.t_start_s, w.t_end_s, "contact (non-passive)"});
+    for (const auto& [dir, link] : {std::pair{"forward", &sc.network.forward.link},
+                                    std::pair{"backward", &sc.network.backward.link}}) {
+      if (link->outage.duration_s > 0.0) {
+        ev.push_back({link->outage.start_s, link->outage.start_s + link->outage.duration_s,
+                      std::string("outage, ") + dir});
+      }
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "teleop-report: the recording's scenario does not load here (" << e.what()
+              << "): its event windows are not marked\n";
+  }
+  const double h = c.header.step_s > 0 ? c.header.step_s : 1e-3;
+  for (const bool master : {true, false}) {
+    bool in = false;
+    double t0 = 0.0;
+    for (const teleop::recording::StepRecord& r : c.steps) {
+      const bool held = (master ? r.has_master : r.has_slave) && (master ? r.mode_m : r.mode_s) != 0;
+      if (held && !in) t0 = r.t;
+      if (!held && in) ev.push_back({t0, r.t, master ? "hold, master" : "hold, slave"});
+      in = held;
+    }
+    if (in) ev.push_back({t0, c.steps.back().t + h, master ? "hold, master" : "hold, slave"});
+  }
+  return ev;
 }
 
 }  // namespace
@@ -75,10 +131,12 @@ int main(int argc, char** argv) {
       "the paper's figures (errors, velocities, torques, q_m vs q_s, delays) side by side as PNG,\n"
       "with a short report.md, into --out."};
   std::vector<std::string> runs;
-  std::string out_dir, title = "Teleoperation run report";
+  std::string out_dir, title;
   app.add_option("RUN_DIR", runs, "run directories (each with recording.pb)")->required();
   app.add_option("--out", out_dir, "output directory")->required();
-  app.add_option("--title", title, "report title");
+  app.add_option("--title", title,
+                 "report title (default: the scenario's name and the controllers, e.g.\n"
+                 "\"case3_environment_contact, aftc\")");
   std::vector<std::string> given_labels;
   app.add_option("--label", given_labels,
                  "a name per run, in order (default: the controller, -networked for a pair)");
@@ -99,6 +157,11 @@ int main(int argc, char** argv) {
     fs::create_directories(out_dir);
     std::vector<teleop::report::RunInput> inputs;
     std::set<std::string> labels;
+    std::vector<std::string> names, kinds;  // for the default title, in order of appearance
+    auto add_once = [](std::vector<std::string>& v, const std::string& x) {
+      if (!x.empty() && std::find(v.begin(), v.end(), x) == v.end()) v.push_back(x);
+    };
+    const teleop::metrics::RtFloor floor = teleop::metrics::rt_floor();
     if (!given_labels.empty() && given_labels.size() != runs.size()) {
       std::cerr << "teleop-report: --label given " << given_labels.size() << " times for "
                 << runs.size() << " runs\n";
@@ -108,9 +171,11 @@ int main(int argc, char** argv) {
       const std::string& dir = runs[run_index];
       std::optional<teleop::metrics::NetworkMetrics> net;
       teleop::recording::Contents c;
+      std::vector<std::string> notes;
       if (is_networked(dir)) {
-        net.emplace();
-        c = merge_sides(dir, *net);
+        teleop::metrics::Merged merged = merge_sides(dir, notes);
+        net = merged.network;
+        c = std::move(merged.run);
       } else {
         c = teleop::recording::read((fs::path(dir) / "recording.pb").string());
       }
@@ -126,6 +191,11 @@ int main(int argc, char** argv) {
       }
       std::string label = c.header.controller.empty() ? "run" : c.header.controller;
       if (net) label += "-networked";
+      std::string name;
+      std::vector<teleop::report::EventWindow> events = events_of(c, name);
+      if (name.empty()) name = fs::path(c.header.scenario_path).stem().string();
+      add_once(names, name);
+      add_once(kinds, c.header.controller + (net ? " networked" : ""));
       if (!given_labels.empty()) label = given_labels[run_index];
       if (labels.count(label)) label += "-" + fs::path(dir).filename().string();
       labels.insert(label);
@@ -145,7 +215,31 @@ int main(int argc, char** argv) {
       teleop::metrics::Metrics m = acc.finish();
       m.network = net;
       std::ofstream((run_out / "metrics.json").string()) << teleop::metrics::to_json(m);
-      inputs.push_back({label, run_out.string(), teleop::metrics::to_pairs(m)});
+      if (net) {
+        const std::string late = teleop::metrics::deadline_warning(net->deadline_miss_ratio, floor);
+        if (!late.empty()) notes.push_back(late);
+      }
+      for (const std::string& note : notes)
+        std::cerr << "teleop-report: warning: " << dir << ": " << note << "\n";
+      teleop::report::RunInput in;
+      in.label = label;
+      in.run_dir = run_out.string();
+      in.metrics = teleop::metrics::to_pairs(m);
+      in.events = std::move(events);
+      in.source_dir = dir;
+      in.notes = std::move(notes);
+      in.late_from_s = c.header.late_from_s;
+      in.settle_tol_rad = c.header.settle_tol_rad;
+      inputs.push_back(std::move(in));
+    }
+    if (title.empty()) {
+      auto join = [](const std::vector<std::string>& v, const char* sep) {
+        std::string out;
+        for (const std::string& x : v) out += (out.empty() ? "" : sep) + x;
+        return out;
+      };
+      title = names.empty() ? "Teleoperation run" : join(names, " / ");
+      if (!kinds.empty()) title += ", " + join(kinds, " vs ");
     }
     const teleop::report::ReportResult r = teleop::report::write_report(inputs, out_dir, title);
     std::cerr << "teleop-report: wrote " << r.report_md << " and " << r.figures.size()

@@ -172,7 +172,7 @@ TEST(TrajectoryCsv, HeaderAndRowSpacing) {
   EXPECT_EQ(header,
             "t,qm_1,qm_2,qs_1,qs_2,dqm_1,dqm_2,dqs_1,dqs_2,em_1,em_2,es_1,es_2,Sm_1,Sm_2,Ss_1,Ss_2,"
             "Fm_1,Fm_2,Fs_1,Fs_2,Fh_1,Fh_2,Fe_1,Fe_2,dTm,dTs,dem_1,dem_2,des_1,des_2,mode_m,mode_s,"
-            "dTm_transport,dTs_transport");
+            "dTm_transport,dTs_transport,dTm_est,dTs_est");
   EXPECT_EQ(r0.substr(0, 9), "0.000000,");
   EXPECT_EQ(r1.substr(0, 9), "0.010000,");
   int rows = 2;

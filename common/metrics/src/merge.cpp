@@ -39,7 +39,7 @@ Merged merge_sides(const recording::Contents& master, const recording::Contents&
     nan_fill(*v);
   blank.dtm = blank.dts = blank.dtm_transport = blank.dts_transport = NAN;
   blank.wm_norm = blank.ws_norm = NAN;
-  blank.dt_est_s = blank.dt_true_s = NAN;
+  blank.dt_est_s = blank.dt_true_s = blank.dtm_est = blank.dts_est = NAN;
   blank.has_master = blank.has_slave = false;
   out.run.steps.assign(static_cast<std::size_t>(k1 - k0 + 1), blank);
   for (std::size_t k = 0; k < out.run.steps.size(); ++k)
@@ -55,6 +55,12 @@ Merged merge_sides(const recording::Contents& master, const recording::Contents&
       if (k < k0 || k > k1) continue;
       StepRecord& r = out.run.steps[static_cast<std::size_t>(k - k0)];
       recording::copy_side(recording::side_fields(is_master), s, r);
+      // Each side's estimate of its incoming direction: the slave's is the forward one.
+      (is_master ? r.dts_est : r.dtm_est) = s.dt_est_s;
+      SideSpan& span = is_master ? out.master : out.slave;
+      if (span.empty) span.first_t = r.t;
+      span.empty = false;
+      span.last_t = r.t;
       if (is_master) {  // the networked-only fields of the merged record: the master's
         r.dt_est_s = s.dt_est_s;
         r.dt_true_s = s.dt_true_s;
@@ -87,6 +93,20 @@ Merged merge_sides(const recording::Contents& master, const recording::Contents&
     out.notes.push_back(b);
   }
   return out;
+}
+
+std::string ended_early(const Merged& m) {
+  const double h = m.run.header.step_s > 0 ? m.run.header.step_s : 1e-3;
+  if (m.master.empty || m.slave.empty) return "";
+  const bool master_first = m.master.last_t < m.slave.last_t;
+  const SideSpan& gone = master_first ? m.master : m.slave;
+  const SideSpan& other = master_first ? m.slave : m.master;
+  if (other.last_t - gone.last_t <= 1.5 * h) return "";
+  char b[160];
+  std::snprintf(b, sizeof b, "the %s ended early, at t = %.2f s, %.2f s before the %s's end",
+                master_first ? "master" : "slave", gone.last_t + h, other.last_t - gone.last_t,
+                master_first ? "slave" : "master");
+  return b;
 }
 
 }  // namespace teleop::metrics

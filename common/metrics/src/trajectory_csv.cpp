@@ -30,7 +30,9 @@ TrajectoryCsv::TrajectoryCsv(const std::string& path, int dof, long decimation)
   // And the safety layer's mode per side (0 control, 1 safe hold, 2 resuming).
   h += ",mode_m,mode_s";
   // The transport delay of the sample in use (dTm, dTs above are its age at use, t - t_send).
-  h += ",dTm_transport,dTs_transport\n";
+  h += ",dTm_transport,dTs_transport";
+  // The receivers' estimates of the transport delays (a merged networked run; nan elsewhere).
+  h += ",dTm_est,dTs_est\n";
   std::fputs(h.c_str(), f_);
 }
 
@@ -56,10 +58,12 @@ void TrajectoryCsv::add(const recording::StepRecord& s) {
   for (const std::vector<double>* v : {&s.dem, &s.des}) {
     for (int j = 0; j < dof_; ++j) put((*v)[static_cast<size_t>(j)]);
   }
-  put(s.mode_m);
-  put(s.mode_s);
+  put(s.has_master ? static_cast<double>(s.mode_m) : NAN);  // a side with no record of this step has no mode
+  put(s.has_slave ? static_cast<double>(s.mode_s) : NAN);
   put(s.dtm_transport);
   put(s.dts_transport);
+  put(s.dtm_est);
+  put(s.dts_est);
   *p++ = '\n';
   std::fwrite(buf, 1, static_cast<size_t>(p - buf), f_);
 }

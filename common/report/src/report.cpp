@@ -38,6 +38,62 @@ constexpr int kPanelWidthPx = 720;
 constexpr int kPanelHeightPx = 320;
 constexpr int kPageTitlePx = 40;
 
+// The page title's font (pt), the panel titles' (the terminal's), and the pixels per point of
+// pngcairo (96 dpi); one more title line takes kTitleLinePx.
+constexpr double kPageTitlePt = 13.0;
+constexpr double kPanelTitlePt = 10.0;
+constexpr double kPxPerPt = 96.0 / 72.0;
+constexpr int kTitleLinePx = 22;
+constexpr int kTitleMarginPx = 24;  // kept clear at each end of a title line
+
+// Advance widths of DejaVu Sans (fontconfig's "Sans" on Debian) for ASCII 32..126, in 1/2048 em
+// (its hmtx table). Measured against pngcairo: a 30.1 em title at 13 pt is 528 px of ink.
+constexpr int kSansAdvance[95] = {
+    651,  821,  942,  1716, 1303, 1946, 1597, 563,  799,  799,  1024, 1716, 651,  739,  651,  690,
+    1303, 1303, 1303, 1303, 1303, 1303, 1303, 1303, 1303, 1303, 690,  690,  1716, 1716, 1716, 1087,
+    2048, 1401, 1405, 1430, 1577, 1294, 1178, 1587, 1540, 604,  604,  1343, 1141, 1767, 1532, 1612,
+    1235, 1612, 1423, 1300, 1251, 1499, 1401, 2025, 1403, 1251, 1403, 799,  690,  799,  1716, 1024,
+    1024, 1255, 1300, 1126, 1300, 1260, 721,  1300, 1298, 569,  569,  1186, 569,  1995, 1298, 1253,
+    1300, 1300, 842,  1067, 803,  1298, 1212, 1675, 1212, 1212, 1075, 1303, 690,  1303, 1716};
+
+// Width in pixels of `s` (plain text, UTF-8) in DejaVu Sans at `pt` points, rounded up; a
+// character beyond ASCII counts as one em (wider than any ASCII glyph but '@').
+int text_width_px(const std::string& s, double pt) {
+  double em = 0.0;
+  for (const char ch : s) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c >= 32 && c < 127) {
+      em += kSansAdvance[c - 32] / 2048.0;
+    } else if (c >= 0xC0) {  // the first byte of a multi-byte character
+      em += 1.0;
+    }
+  }
+  return static_cast<int>(std::ceil(em * pt * kPxPerPt));
+}
+
+// `text` wrapped at spaces into lines of at most `width_px` at `pt` (a word wider than that
+// stays whole on its own line).
+std::vector<std::string> wrap_text(const std::string& text, int width_px, double pt) {
+  std::vector<std::string> lines;
+  std::string line;
+  std::size_t pos = 0;
+  while (pos <= text.size()) {
+    std::size_t end = text.find(' ', pos);
+    if (end == std::string::npos) end = text.size();
+    const std::string word = text.substr(pos, end - pos);
+    const std::string joined = line.empty() ? word : line + " " + word;
+    if (!line.empty() && text_width_px(joined, pt) > width_px) {
+      lines.push_back(line);
+      line = word;
+    } else {
+      line = joined;
+    }
+    pos = end + 1;
+  }
+  if (!line.empty()) lines.push_back(line);
+  return lines;
+}
+
 // Per-joint colours (Okabe-Ito, readable for colour-blind readers), cycled past the last one.
 constexpr const char* kJointColors[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7",
                                         "#E69F00", "#56B4E9", "#000000"};
@@ -184,7 +240,8 @@ Trajectory load_trajectory(const RunInput& run, const fs::path& out_dir) {
   }
 
   // Optional columns whose ranges the figures need: the safety layer's modes, the transport delays.
-  for (const char* name : {"mode_m", "mode_s", "dTm_transport", "dTs_transport"}) {
+  for (const char* name :
+       {"mode_m", "mode_s", "dTm_transport", "dTs_transport", "dTm_est", "dTs_est"}) {
     if (tr.index.count(name) != 0) required.push_back(name);
   }
   std::vector<std::size_t> used;
@@ -234,6 +291,7 @@ struct Curve {
   std::string column;  // header name
   std::string legend;  // gnuplot enhanced text
   std::string style;   // gnuplot line style options
+  bool abs = false;    // draw |value|
 };
 
 struct Panel {
@@ -245,6 +303,7 @@ struct Panel {
 struct Row {
   std::string ylabel;         // gnuplot enhanced text, with unit
   std::vector<Panel> panels;  // one per run
+  bool log_y = false;         // a log-scale y axis (curves drawn as |value|)
 };
 
 struct Figure {
@@ -284,6 +343,26 @@ Figure per_side_figure(const std::vector<RunInput>& runs, const std::vector<Traj
       row.panels.push_back(std::move(p));
     }
     fig.rows.push_back(std::move(row));
+  }
+  return fig;
+}
+
+// |e| of every joint on a log scale, one row per side: the late errors (a few mrad) stay visible
+// beside the first seconds' (tenths of a rad), and two runs' late levels compare at a glance.
+Figure error_log_figure(const std::vector<RunInput>& runs, const std::vector<Trajectory>& trs) {
+  Figure fig = per_side_figure(runs, trs, "error_log.png",
+                               "Position errors |e_m|, |e_s|, log scale (dotted: the late window's "
+                               "start; dashed: the settling tolerance)",
+                               "e", "e", "rad");
+  for (Row& row : fig.rows) {
+    row.log_y = true;
+    row.ylabel = "|" + row.ylabel.substr(0, row.ylabel.find(' ')) + "| [rad]";
+    for (Panel& p : row.panels) {
+      for (Curve& c : p.curves) {
+        c.abs = true;
+        c.legend = "|" + c.legend + "|";
+      }
+    }
   }
   return fig;
 }
@@ -365,10 +444,11 @@ Figure one_row_figure(const std::vector<RunInput>& runs, std::string file, std::
 
 // The two delays of the sample in use, never under one name: its age at use (t - t_send, the
 // paper's dT(t), solid) and its transport delay (t_recv - t_send, thin dashed; optional columns,
-// drawn when every run has them). Under the paper channel they coincide.
-// A curve whose column holds no number at all (the ground truth is unknown, e.g. under
-// DDS-Security's full protection the shim cannot see the samples) is left out of that run's
-// panel, and the caption says so.
+// drawn when every run has them). Under the paper channel they coincide. Both are nan before the
+// first sample, so the plot stays empty there.
+// A run whose delays hold no number at all has no ground truth (under DDS-Security's full
+// protection the shim cannot read the samples): its panel draws the receivers' estimates dT_est
+// (optional columns dTm_est, dTs_est) instead, and the caption says why.
 Figure delays_figure(const std::vector<RunInput>& runs, const std::vector<Trajectory>& trs,
                      bool with_transport) {
   std::vector<Curve> curves = {
@@ -378,20 +458,37 @@ Figure delays_figure(const std::vector<RunInput>& runs, const std::vector<Trajec
     curves.push_back({"dTm_transport", "forward, transport delay", "lw 1 dt 2 lc rgb '#56B4E9'"});
     curves.push_back({"dTs_transport", "backward, transport delay", "lw 1 dt 2 lc rgb '#E69F00'"});
   }
+  const std::vector<Curve> estimates = {
+      {"dTm_est", "forward, estimate dT_{est}", "lw 1.5 lc rgb '#0072B2'"},
+      {"dTs_est", "backward, estimate dT_{est}", "lw 1.5 lc rgb '#D55E00'"}};
   Figure fig = one_row_figure(runs, "delays.png", "Delays: age at use (solid), transport (dashed)",
                               "delay [s]", "delays", curves);
   std::string missing;
+  bool estimated = false;
   for (std::size_t r = 0; r < runs.size(); ++r) {
     Panel& p = fig.rows[0].panels[r];
     std::vector<Curve> kept;
     for (const Curve& c : p.curves)
       if (trs[r].stats_of(c.column).has_finite()) kept.push_back(c);
     if (kept.size() < p.curves.size()) missing += (missing.empty() ? "" : ", ") + run_label(runs[r], r);
+    if (kept.empty()) {
+      for (const Curve& c : estimates) {
+        if (trs[r].index.count(c.column) != 0 && trs[r].stats_of(c.column).has_finite()) {
+          kept.push_back(c);
+          estimated = true;
+        }
+      }
+      if (!kept.empty()) p.title = run_label(runs[r], r) + ": delays, estimated";
+    }
     p.curves = kept;
     p.present = !kept.empty();
   }
-  if (!missing.empty())
-    fig.caption += " (" + missing + ": no ground-truth delay where the shim could not read the samples, e.g. under DDS-Security's full protection)";
+  if (!missing.empty()) {
+    fig.caption += " (" + missing +
+                   ": no ground truth where the shim could not read the samples, as under "
+                   "DDS-Security's full protection" +
+                   (estimated ? "; the receivers' estimates dT_est are drawn instead)" : ")");
+  }
   return fig;
 }
 
@@ -451,17 +548,86 @@ std::pair<double, double> padded(double lo, double hi, double below = 0.05, doub
 // Head room above the data for the legend, which sits inside the top of each panel.
 constexpr double kKeyHeadroom = 0.25;
 
-void write_figure(std::ostream& gp, const Figure& fig, const std::vector<Trajectory>& trs,
-                  const std::string& title, std::pair<double, double> t_range) {
+// A gnuplot double-quoted string whose lines are `lines` (joined by \n); control characters
+// become spaces, '"' and '\' are escaped.
+std::string gp_lines(const std::vector<std::string>& lines) {
+  std::string out = "\"";
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    if (i > 0) out += "\\n";
+    for (const char c : lines[i]) {
+      if (c == '"' || c == '\\') {
+        out += '\\';
+        out += c;
+      } else if (static_cast<unsigned char>(c) < 0x20) {
+        out += ' ';
+      } else {
+        out += c;
+      }
+    }
+  }
+  return out + "\"";
+}
+
+// The colour of an event kind: fixed for the scenario's and the safety layer's windows, else
+// cycled.
+std::string event_color(const std::string& kind, std::size_t index) {
+  const std::pair<const char*, const char*> fixed[] = {
+      {"operator", "#E69F00"},    {"contact (non-passive)", "#56B4E9"},
+      {"contact", "#009E73"},     {"outage", "#555555"},
+      {"hold, slave", "#882255"}, {"hold", "#CC79A7"}};
+  for (const auto& [prefix, color] : fixed)
+    if (kind.rfind(prefix, 0) == 0) return color;
+  constexpr const char* kOthers[] = {"#F0E442", "#0072B2", "#D55E00"};
+  return kOthers[index % 3];
+}
+
+constexpr const char* kBandFill = "fillstyle transparent solid 0.15 noborder";
+
+// The page title's lines and the canvas width: at least a panel per column, wider only when a
+// single word of the title would not fit; title, then the caption, each wrapped to the width.
+std::pair<std::vector<std::string>, int> page_title(const std::string& title,
+                                                    const std::string& caption, int min_width) {
+  int width = min_width;
+  for (const std::string& text : {title, caption}) {
+    std::size_t pos = 0;
+    while (pos <= text.size()) {
+      std::size_t end = text.find(' ', pos);
+      if (end == std::string::npos) end = text.size();
+      width = std::max(width, text_width_px(text.substr(pos, end - pos), kPageTitlePt) +
+                                  2 * kTitleMarginPx);
+      pos = end + 1;
+    }
+  }
+  const int room = width - 2 * kTitleMarginPx;
+  std::vector<std::string> lines;
+  if (text_width_px(title + ": " + caption, kPageTitlePt) <= room) {
+    lines.push_back(title + ": " + caption);
+  } else {
+    for (const std::string& text : {title, caption})
+      for (std::string& l : wrap_text(text, room, kPageTitlePt)) lines.push_back(std::move(l));
+  }
+  return {lines, width};
+}
+
+void write_figure(std::ostream& gp, const Figure& fig, const std::vector<RunInput>& runs,
+                  const std::vector<Trajectory>& trs, const std::string& title,
+                  std::pair<double, double> t_range) {
   const std::size_t n_rows = fig.rows.size();
   const std::size_t n_cols = trs.size();
-  const int width = kPanelWidthPx * static_cast<int>(n_cols);
-  const int height = kPanelHeightPx * static_cast<int>(n_rows) + kPageTitlePx;
-  gp << "\n# ---- " << fig.file << ": " << fig.caption << "\n";
+  // A panel wide enough for its title, too.
+  int panel_width = kPanelWidthPx;
+  for (const Row& row : fig.rows)
+    for (const Panel& p : row.panels)
+      panel_width = std::max(panel_width, text_width_px(p.title, kPanelTitlePt) + 2 * kTitleMarginPx);
+  const auto [title_lines, width] =
+      page_title(title, fig.caption, panel_width * static_cast<int>(n_cols));
+  const int height = kPanelHeightPx * static_cast<int>(n_rows) + kPageTitlePx +
+                     kTitleLinePx * static_cast<int>(title_lines.size() - 1);
+  gp << "\n# ---- " << fig.file << ": " << gp_comment_text(fig.caption) << "\n";
   gp << "set terminal @term size " << width << "," << height << "\n";
   gp << "set output " << gp_quote(fig.file) << "\n";
   gp << "set multiplot layout " << n_rows << "," << n_cols << " rowsfirst title "
-     << gp_quote(title + ": " + fig.caption) << " noenhanced font ',13'\n";
+     << gp_lines(title_lines) << " noenhanced font '," << gp_number(kPageTitlePt) << "'\n";
   gp << "set xrange [" << gp_number(t_range.first) << ":" << gp_number(t_range.second) << "]\n";
   for (const Row& row : fig.rows) {
     // One y range per row across runs, so that the panels compare at a glance.
@@ -471,13 +637,25 @@ void write_figure(std::ostream& gp, const Figure& fig, const std::vector<Traject
       if (!row.panels[r].present) continue;
       for (const Curve& c : row.panels[r].curves) {
         const ColumnStats& s = trs[r].stats_of(c.column);
-        if (s.has_finite()) {
+        if (!s.has_finite()) continue;
+        if (c.abs) {
+          hi = std::max(hi, std::max(std::fabs(s.min), std::fabs(s.max)));
+          lo = 0.0;
+        } else {
           lo = std::min(lo, s.min);
           hi = std::max(hi, s.max);
         }
       }
     }
-    if (lo <= hi) {
+    if (row.log_y) {
+      // Four decades below the largest |value|, one above it for the legend.
+      gp << "set logscale y\nset format y '10^{%T}'\n";
+      if (hi > 0.0) {
+        gp << "set yrange [" << gp_number(hi * 1e-4) << ":" << gp_number(hi * 10.0) << "]\n";
+      } else {
+        gp << "set autoscale y\n";
+      }
+    } else if (lo <= hi) {
       const auto [y0, y1] = padded(lo, hi, 0.05, kKeyHeadroom);
       gp << "set yrange [" << gp_number(y0) << ":" << gp_number(y1) << "]\n";
     } else {
@@ -491,17 +669,48 @@ void write_figure(std::ostream& gp, const Figure& fig, const std::vector<Traject
         continue;
       }
       gp << "set title " << gp_quote(p.title) << " noenhanced\n";
+      // The run's event windows, behind the curves; one legend entry per kind.
+      std::vector<std::string> kinds;
+      for (const EventWindow& e : runs[r].events) {
+        const double t0 = std::max(e.t0_s, t_range.first);
+        const double t1 = std::min(e.t1_s, t_range.second);
+        if (!(t0 <= t1)) continue;
+        if (std::find(kinds.begin(), kinds.end(), e.kind) == kinds.end()) kinds.push_back(e.kind);
+        const std::size_t k = static_cast<std::size_t>(
+            std::find(kinds.begin(), kinds.end(), e.kind) - kinds.begin());
+        gp << "set object rect from first " << gp_number(t0) << ", graph 0 to first "
+           << gp_number(t1) << ", graph 1 behind fillcolor rgb '" << event_color(e.kind, k)
+           << "' " << kBandFill << "\n";
+      }
+      if (row.log_y) {  // the late window's start and the settling tolerance
+        if (std::isfinite(runs[r].late_from_s)) {
+          gp << "set arrow from first " << gp_number(runs[r].late_from_s)
+             << ", graph 0 to first " << gp_number(runs[r].late_from_s)
+             << ", graph 1 nohead dt 3 lw 1.5 lc rgb '#444444'\n";
+        }
+        if (std::isfinite(runs[r].settle_tol_rad) && runs[r].settle_tol_rad > 0.0) {
+          gp << "set arrow from graph 0, first " << gp_number(runs[r].settle_tol_rad)
+             << " to graph 1, first " << gp_number(runs[r].settle_tol_rad)
+             << " nohead dt 2 lw 1.5 lc rgb '#444444'\n";
+        }
+      }
       const std::string file_var = "f" + std::to_string(r + 1);
       const std::string t_col = std::to_string(trs[r].column("t") + 1);
       gp << "plot ";
       for (std::size_t k = 0; k < p.curves.size(); ++k) {
         const Curve& c = p.curves[k];
+        const std::string y_col = std::to_string(trs[r].column(c.column) + 1);
         if (k > 0) gp << ", \\\n     ";
-        gp << file_var << " skip 1 using " << t_col << ":" << trs[r].column(c.column) + 1
+        gp << file_var << " skip 1 using " << t_col << ":" << (c.abs ? "(abs($" + y_col + "))" : y_col)
            << " with lines " << c.style << " title " << gp_quote(c.legend);
       }
-      gp << "\n";
+      for (std::size_t k = 0; k < kinds.size(); ++k) {
+        gp << ", \\\n     keyentry with boxes fillcolor rgb '" << event_color(kinds[k], k) << "' "
+           << kBandFill << " title " << gp_quote(kinds[k]);
+      }
+      gp << "\nunset object\nunset arrow\n";
     }
+    if (row.log_y) gp << "unset logscale y\nset format y '% h'\n";
   }
   gp << "unset multiplot\nset output\n";
 }
@@ -536,7 +745,7 @@ std::string script_text(const std::vector<Figure>& figs, const std::vector<RunIn
     gp << "f" << r + 1 << " = " << gp_quote(trs[r].script_path) << "  # "
        << gp_comment_text(run_label(runs[r], r)) << "\n";
   }
-  for (const Figure& fig : figs) write_figure(gp, fig, trs, title, t_range);
+  for (const Figure& fig : figs) write_figure(gp, fig, runs, trs, title, t_range);
   return gp.str();
 }
 
@@ -702,7 +911,17 @@ std::string md_cell(const std::string& s) {
 std::string report_text(const std::vector<RunInput>& runs, const std::vector<Trajectory>& trs,
                         const std::vector<Figure>& figs, const std::string& title) {
   std::ostringstream md;
-  md << "# " << md_cell(title) << "\n\n## Metrics\n\n";
+  md << "# " << md_cell(title) << "\n\n";
+  bool any_note = false;
+  for (const RunInput& run : runs) any_note = any_note || !run.notes.empty();
+  if (any_note) {
+    md << "## Warnings\n\n";
+    for (std::size_t r = 0; r < runs.size(); ++r)
+      for (const std::string& note : runs[r].notes)
+        md << "- **" << md_cell(run_label(runs[r], r)) << "**: " << md_cell(note) << "\n";
+    md << "\n";
+  }
+  md << "## Metrics\n\n";
 
   std::vector<std::string> keys;
   for (const RunInput& run : runs) {
@@ -739,7 +958,8 @@ std::string report_text(const std::vector<RunInput>& runs, const std::vector<Tra
   md << "\n## Runs\n\n| run | directory | DOF | samples | t [s] |\n|---|---|---|---|---|\n";
   for (std::size_t r = 0; r < runs.size(); ++r) {
     const ColumnStats& t = trs[r].stats_of("t");
-    md << "| " << md_cell(run_label(runs[r], r)) << " | `" << md_cell(runs[r].run_dir) << "` | "
+    const std::string& dir = runs[r].source_dir.empty() ? runs[r].run_dir : runs[r].source_dir;
+    md << "| " << md_cell(run_label(runs[r], r)) << " | `" << md_cell(dir) << "` | "
        << trs[r].dof << " | " << trs[r].rows << " | " << gp_number(t.min) << " to "
        << gp_number(t.max) << " |\n";
   }
@@ -776,6 +996,7 @@ ReportResult write_report(const std::vector<RunInput>& runs, const std::string& 
   std::vector<Figure> figs;
   figs.push_back(per_side_figure(runs, trs, "position_errors.png", "Position errors e_m, e_s", "e",
                                  "e", "rad"));
+  figs.push_back(error_log_figure(runs, trs));
   // Velocity errors (the controller's e-dot) are optional columns dem_*, des_* after dTs.
   bool all_have_de = true;
   for (const Trajectory& tr : trs) all_have_de = all_have_de && tr.index.count("dem_1") != 0;

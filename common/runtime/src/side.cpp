@@ -21,6 +21,7 @@
 #include "teleop/core/time.hpp"
 #include "teleop/metrics/header.hpp"
 #include "teleop/metrics/metrics.hpp"
+#include "teleop/metrics/rt_floor.hpp"
 #include "teleop/recording/recording.hpp"
 #include "teleop/runtime/control_tick.hpp"
 
@@ -203,6 +204,13 @@ int run_dof(const SideOptions& o) {
                  static_cast<unsigned long long>(report.endpoint.rejected_total()),
                  o.out_dir.c_str());
   }
+  // Printed with --quiet too: it is a warning, not the status line.
+  const std::string late = metrics::deadline_warning(
+      report.steps_run > 0 ? static_cast<double>(report.deadline_misses) /
+                                 static_cast<double>(report.steps_run)
+                           : NAN,
+      metrics::rt_floor());
+  if (!late.empty()) std::fprintf(stderr, "%s: warning: %s\n", name, late.c_str());
   return o.stop->load() ? 130 : 0;
 }
 

@@ -66,5 +66,25 @@ TEST(Merge, SidesThatStartApartAreJoinedOnTheStepTime) {
   EXPECT_EQ(merged.notes.size(), 2u);
 }
 
+TEST(Merge, ASideThatEndedEarlyIsNamedAndTheSurvivorKeepsItsHold) {
+  // The master stopped after step 3; the slave ran to 9 and held from 5 on (its watchdog).
+  recording::Contents m = side(true, 0, 3, -1, -1);
+  recording::Contents s = side(false, 0, 9, 5, 9);
+  for (recording::StepRecord& r : m.steps) r.dt_est_s = 0.25;
+  for (recording::StepRecord& r : s.steps) r.dt_est_s = 0.35;
+  const Merged merged = merge_sides(m, s);
+  EXPECT_EQ(ended_early(merged), "the master ended early, at t = 4.00 s, 6.00 s before the slave's end");
+  EXPECT_DOUBLE_EQ(merged.master.last_t, 3.0);
+  EXPECT_DOUBLE_EQ(merged.slave.last_t, 9.0);
+  // Each direction's estimate from its receiver: the slave's is the forward one.
+  EXPECT_DOUBLE_EQ(merged.run.steps[2].dtm_est, 0.35);
+  EXPECT_DOUBLE_EQ(merged.run.steps[2].dts_est, 0.25);
+  EXPECT_TRUE(std::isnan(merged.run.steps[6].dts_est));
+  MetricsAccumulator acc("aftc", {0.0, 0.02, 1e6, 1.0});
+  for (const recording::StepRecord& r : merged.run.steps) acc.add(r);
+  EXPECT_DOUBLE_EQ(acc.finish().safe_hold_s_slave, 5.0) << "the survivor's hold, whole";
+  EXPECT_EQ(ended_early(merge_sides(side(true, 0, 9, -1, -1), side(false, 0, 9, -1, -1))), "");
+}
+
 }  // namespace
 }  // namespace teleop::metrics

@@ -21,7 +21,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const char* const kFigures[] = {"position_errors.png", "velocities.png", "torques.png",
+const char* const kFigures[] = {"position_errors.png", "error_log.png", "velocities.png", "torques.png",
                                 "tracking.png", "delays.png"};
 
 std::string read_all(const fs::path& p) {
@@ -101,6 +101,15 @@ void write_csv(const fs::path& dir, const CsvOptions& o) {
   }
 }
 
+RunInput input(const std::string& label, const std::string& dir,
+               std::vector<std::pair<std::string, std::string>> metrics = {}) {
+  RunInput in;
+  in.label = label;
+  in.run_dir = dir;
+  in.metrics = std::move(metrics);
+  return in;
+}
+
 class ReportTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -141,9 +150,8 @@ class ReportTest : public ::testing::Test {
 TEST_F(ReportTest, OneRunTwoDofWritesFiguresScriptAndReport) {
   write_csv(root_ / "aftc", {});
   const fs::path out = root_ / "report";
-  const RunInput run{"aftc",
-                     (root_ / "aftc").string(),
-                     {{"rms_error_late_rad", "0.0123"}, {"peak_torque_nm", "42.5"}}};
+  const RunInput run = input("aftc", (root_ / "aftc").string(),
+                             {{"rms_error_late_rad", "0.0123"}, {"peak_torque_nm", "42.5"}});
 
   const ReportResult res = write_report({run}, out.string(), "Case 1");
 
@@ -176,7 +184,7 @@ TEST_F(ReportTest, ZeroExternalTorquesAreNotDrawn) {
   o.operator_torque = false;
   write_csv(root_ / "run", o);
   const ReportResult res =
-      write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "free");
+      write_report({input("run", (root_ / "run").string())}, (root_ / "out").string(), "free");
   for (const std::string& f : res.figures) expect_png(f);
   const std::string gp = read_all(root_ / "out" / "plots.gp");
   EXPECT_EQ(gp.find("F_{h,"), std::string::npos);
@@ -189,8 +197,8 @@ TEST_F(ReportTest, TwoRunsThreeDofShareOneTablePanelsSideBySide) {
   write_csv(root_ / "ftc", with_dof(3, 2.0));
   const fs::path out = root_ / "cmp";
   const std::vector<RunInput> runs = {
-      {"aftc", (root_ / "aftc").string(), {{"rms_error_late_rad", "0.0123"}, {"bounded", "true"}}},
-      {"ftc", (root_ / "ftc").string(), {{"rms_error_late_rad", "0.0456"}, {"chatter", "9.9"}}}};
+      input("aftc", (root_ / "aftc").string(), {{"rms_error_late_rad", "0.0123"}, {"bounded", "true"}}),
+      input("ftc", (root_ / "ftc").string(), {{"rms_error_late_rad", "0.0456"}, {"chatter", "9.9"}})};
 
   const ReportResult res = write_report(runs, out.string(), "AFTC vs FTC");
 
@@ -211,8 +219,8 @@ TEST_F(ReportTest, TwoRunsThreeDofShareOneTablePanelsSideBySide) {
 TEST_F(ReportTest, RunsWithDifferentDofLeaveEmptyCells) {
   write_csv(root_ / "two", with_dof(2));
   write_csv(root_ / "three", with_dof(3));
-  const std::vector<RunInput> runs = {{"two", (root_ / "two").string(), {}},
-                                      {"three", (root_ / "three").string(), {}}};
+  const std::vector<RunInput> runs = {input("two", (root_ / "two").string()),
+                                      input("three", (root_ / "three").string())};
   const ReportResult res = write_report(runs, (root_ / "out").string(), "mixed");
   for (const std::string& f : res.figures) expect_png(f);
   EXPECT_NE(read_all(root_ / "out" / "plots.gp").find("set multiplot next"), std::string::npos);
@@ -221,7 +229,7 @@ TEST_F(ReportTest, RunsWithDifferentDofLeaveEmptyCells) {
 
 TEST_F(ReportTest, LabelsAndTitleWithGnuplotSpecialCharactersAreSafe) {
   write_csv(root_ / "run", {});
-  const ReportResult res = write_report({{"it's_a {run}|x", (root_ / "run").string(), {}}},
+  const ReportResult res = write_report({input("it's_a {run}|x", (root_ / "run").string())},
                                         (root_ / "out").string(), "title with 'quotes' & _");
   for (const std::string& f : res.figures) expect_png(f);
   EXPECT_NE(read_all(res.report_md).find("it's_a {run}\\|x"), std::string::npos);
@@ -230,7 +238,7 @@ TEST_F(ReportTest, LabelsAndTitleWithGnuplotSpecialCharactersAreSafe) {
 TEST_F(ReportTest, NewlinesAndBackslashesInTextCannotInjectGnuplotCommands) {
   write_csv(root_ / "run", {});
   const fs::path out = root_ / "out";
-  const ReportResult res = write_report({{"a\\\nprint 'pwned' \\", (root_ / "run").string(), {}}},
+  const ReportResult res = write_report({input("a\\\nprint 'pwned' \\", (root_ / "run").string())},
                                         out.string(), "t\nset output '/dev/null' \\");
   for (const std::string& f : res.figures) expect_png(f);
   const std::string gp = read_all(out / "plots.gp");
@@ -251,7 +259,7 @@ TEST_F(ReportTest, ColumnsAreFoundByNameNotPosition) {
   std::ofstream(csv) << moved.str();
 
   const ReportResult res =
-      write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "moved");
+      write_report({input("run", (root_ / "run").string())}, (root_ / "out").string(), "moved");
   for (const std::string& f : res.figures) expect_png(f);
   const std::string last = std::to_string(1 + 12 * 2 + 2);  // t is now the last column
   EXPECT_NE(read_all(root_ / "out" / "plots.gp").find("using " + last + ":"), std::string::npos);
@@ -262,7 +270,7 @@ TEST_F(ReportTest, MissingColumnIsNamedWithTheFile) {
   o.drop_column = "es_2";
   write_csv(root_ / "run", o);
   const std::string msg = error_of([&] {
-    write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "x");
+    write_report({input("run", (root_ / "run").string())}, (root_ / "out").string(), "x");
   });
   EXPECT_NE(msg.find("'es_2'"), std::string::npos) << msg;
   EXPECT_NE(msg.find((root_ / "run" / "trajectory.csv").string()), std::string::npos) << msg;
@@ -274,7 +282,7 @@ TEST_F(ReportTest, MissingDelayColumnIsNamed) {
   o.drop_column = "dTs";
   write_csv(root_ / "run", o);
   const std::string msg = error_of([&] {
-    write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "x");
+    write_report({input("run", (root_ / "run").string())}, (root_ / "out").string(), "x");
   });
   EXPECT_NE(msg.find("'dTs'"), std::string::npos) << msg;
 }
@@ -283,7 +291,7 @@ TEST_F(ReportTest, MissingRunDirectoryIsNamed) {
   write_csv(root_ / "good", {});
   const std::string missing = (root_ / "no_such_run").string();
   const std::string msg = error_of([&] {
-    write_report({{"good", (root_ / "good").string(), {}}, {"bad", missing, {}}},
+    write_report({input("good", (root_ / "good").string()), input("bad", missing)},
                  (root_ / "out").string(), "x");
   });
   EXPECT_NE(msg.find(missing), std::string::npos) << msg;
@@ -293,7 +301,7 @@ TEST_F(ReportTest, MissingRunDirectoryIsNamed) {
 TEST_F(ReportTest, MissingTrajectoryFileIsNamed) {
   fs::create_directories(root_ / "empty_run");
   const std::string msg = error_of([&] {
-    write_report({{"r", (root_ / "empty_run").string(), {}}}, (root_ / "out").string(), "x");
+    write_report({input("r", (root_ / "empty_run").string())}, (root_ / "out").string(), "x");
   });
   EXPECT_NE(msg.find((root_ / "empty_run" / "trajectory.csv").string()), std::string::npos) << msg;
 }
@@ -305,7 +313,7 @@ TEST_F(ReportTest, NonNumericFieldNamesLineAndColumn) {
   };
   write_csv(root_ / "run", o);
   const std::string msg = error_of([&] {
-    write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "x");
+    write_report({input("run", (root_ / "run").string())}, (root_ / "out").string(), "x");
   });
   // Data row 4 (0-based) is line 6 of the file.
   EXPECT_NE(msg.find("trajectory.csv:6: column 'Fm_1' = 'oops' is not a number"), std::string::npos)
@@ -318,7 +326,7 @@ TEST_F(ReportTest, HeaderOnlyCsvIsRejected) {
   const std::string text = read_all(csv);
   std::ofstream(csv) << text.substr(0, text.find('\n') + 1);
   const std::string msg = error_of([&] {
-    write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "x");
+    write_report({input("run", (root_ / "run").string())}, (root_ / "out").string(), "x");
   });
   EXPECT_NE(msg.find("no data rows"), std::string::npos) << msg;
 }
@@ -333,7 +341,7 @@ TEST_F(ReportTest, GnuplotNotOnPathGivesAClearError) {
   const std::string saved = old ? old : "";
   ::setenv("PATH", (root_ / "empty_bin").string().c_str(), 1);
   const std::string msg = error_of([&] {
-    write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "x");
+    write_report({input("run", (root_ / "run").string())}, (root_ / "out").string(), "x");
   });
   ::setenv("PATH", saved.c_str(), 1);
   EXPECT_NE(msg.find("cannot run gnuplot"), std::string::npos) << msg;
@@ -351,7 +359,7 @@ TEST_F(ReportTest, GnuplotFailureQuotesItsMessage) {
   const std::string saved = old ? old : "";
   ::setenv("PATH", (bin.string() + ":" + saved).c_str(), 1);
   const std::string msg = error_of([&] {
-    write_report({{"run", (root_ / "run").string(), {}}}, (root_ / "out").string(), "x");
+    write_report({input("run", (root_ / "run").string())}, (root_ / "out").string(), "x");
   });
   ::setenv("PATH", saved.c_str(), 1);
   EXPECT_NE(msg.find("gnuplot failed"), std::string::npos) << msg;

@@ -106,10 +106,18 @@ TEST(SimWiring, PacketChannelEachSideReceivesOverItsOwnDirection) {
   const std::vector<StepRecord> st = run_case1(config::ChannelSemantics::kPacket, "packet");
   ASSERT_EQ(st.size(), 1500u);
   expect_each_side_sees_its_own_direction(st, "packet");
-  // dTm / dTs: the age of the sample in use, 0 before the first arrival.
+  // dTm / dTs: the age of the sample in use, NaN (no sample, no delay) before the first arrival.
   for (std::size_t k = 0; k < st.size(); ++k) {
-    ASSERT_NEAR(st[k].dtm, k < kFwdSteps ? 0.0 : kFwd, 1e-9) << st[k].t;
-    ASSERT_NEAR(st[k].dts, k < kBwdSteps ? 0.0 : kBwd, 1e-9) << st[k].t;
+    if (k < kFwdSteps) {
+      ASSERT_TRUE(std::isnan(st[k].dtm)) << st[k].t;
+    } else {
+      ASSERT_NEAR(st[k].dtm, kFwd, 1e-9) << st[k].t;
+    }
+    if (k < kBwdSteps) {
+      ASSERT_TRUE(std::isnan(st[k].dts)) << st[k].t;
+    } else {
+      ASSERT_NEAR(st[k].dts, kBwd, 1e-9) << st[k].t;
+    }
   }
 }
 

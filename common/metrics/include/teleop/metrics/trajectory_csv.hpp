@@ -1,8 +1,9 @@
 // trajectory.csv: one row every log period with the columns the issue fixes
 // (t, qm_*, qs_*, dqm_*, dqs_*, em_*, es_*, Sm_*, Ss_*, Fm_*, Fs_*, Fh_*, Fe_*, dTm, dTs: the age
 // at use of the sample in use, t - t_send), then the velocity errors dem_*, des_*, the safety
-// modes mode_m, mode_s, and the transport delays of the samples in use dTm_transport,
-// dTs_transport (t_recv - t_send).
+// modes mode_m, mode_s (nan where a merged run has no record of that side), the transport delays
+// of the samples in use dTm_transport, dTs_transport (t_recv - t_send), and the receivers'
+// estimates of them dTm_est, dTs_est (a merged networked run; nan elsewhere).
 #pragma once
 
 #include <cstdio>

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -40,6 +41,10 @@ struct StepRecord {
   /// In memory only (a merged networked run): whether each side has a record of this step; an
   /// absent side's values are NaN and the figures leave them out.
   bool has_master = true, has_slave = true;
+  /// In memory only (a merged networked run): each direction's receiver's estimate of the
+  /// transport delay of the sample in use (its dt_est_s) [s]; NaN elsewhere and before a sample.
+  double dtm_est = std::numeric_limits<double>::quiet_NaN();
+  double dts_est = std::numeric_limits<double>::quiet_NaN();
   /// Sizes every vector to dof (zeros).
   void resize(int dof);
 };

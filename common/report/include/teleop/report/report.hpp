@@ -1,11 +1,21 @@
 // The paper's figures (PNG via gnuplot) and a short Markdown report from per-run trajectory.csv.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
 
 namespace teleop::report {
+
+/// A time window of the scenario or of the run (an operator's push, a contact, an outage, a safety
+/// hold), drawn as a shaded band on every time plot of its run. Windows of one `kind` share a
+/// colour and one legend entry; the colour is fixed for kinds that start with "operator",
+/// "contact", "outage" and "hold".
+struct EventWindow {
+  double t0_s = 0.0, t1_s = 0.0;  ///< [s], t0_s <= t1_s
+  std::string kind;               ///< legend text, e.g. "contact"
+};
 
 /// One run to show: one column of panels in every figure and one column of the metrics table.
 ///
@@ -27,12 +37,24 @@ struct RunInput {
   /// table are the union of the runs' keys in order of first appearance; a key a run lacks is
   /// shown as "-".
   std::vector<std::pair<std::string, std::string>> metrics;
+  /// Shaded bands on the time plots (see EventWindow); clipped to the x range.
+  std::vector<EventWindow> events;
+  /// The folder the run came from, shown in report.md's runs table (run_dir when empty).
+  std::string source_dir;
+  /// Warnings a reader must see (a side that ended early, deadline misses), listed at the top of
+  /// report.md under the run's label.
+  std::vector<std::string> notes;
+  /// Marked on the |e| log-scale figure when finite: the start of the late window [s] and the
+  /// settling tolerance [rad].
+  double late_from_s = NAN, settle_tol_rad = NAN;
 };
 
 /// What write_report produced.
 struct ReportResult {
   /// Paths of the PNG files written (out_dir joined with the file name), in this order:
-  /// position_errors.png, velocities.png, torques.png, tracking.png, delays.png.
+  /// position_errors.png, error_log.png, velocity_errors.png (when every run has dem_1),
+  /// velocities.png, torques.png, tracking.png, delays.png, safety.png (when a run left plain
+  /// control).
   std::vector<std::string> figures;
   /// Path of the Markdown report (out_dir/report.md).
   std::string report_md;
@@ -41,14 +63,23 @@ struct ReportResult {
 /// Draws the paper's figures for `runs` (one panel column per run, side by side, with shared
 /// x range and per-row shared y range) and writes into `out_dir` (created if missing):
 ///   - `position_errors.png`: em_j (row "master") and es_j (row "slave") vs t;
+///   - `error_log.png`: |em_j| and |es_j| on a log scale, so that late errors of a few mrad
+///     compare across runs (the late window's start and the tolerance marked when given);
 ///   - `velocities.png`: dqm_j (row "master") and dqs_j (row "slave") vs t;
 ///   - `torques.png`: Fm_j (+ Fh_j) and Fs_j (+ Fe_j) vs t; Fh/Fe are drawn only when some run
 ///     has a non-zero value in them;
 ///   - `tracking.png`: one row per joint, q_m blue solid and q_s red dotted vs t;
-///   - `delays.png`: dTm and dTs vs t;
+///   - `delays.png`: dTm and dTs vs t (the ages at use), dTm_transport and dTs_transport when
+///     present; where a run has no ground truth at all (DDS-Security's full protection: the shim
+///     cannot read the samples) the receivers' estimates dTm_est, dTs_est instead, and the
+///     caption says why; a delay is left empty where it is nan (before the first sample);
 ///   - `plots.gp`: the gnuplot script that drew them (run `gnuplot plots.gp` from out_dir to
 ///     redraw after editing it; data paths in it are relative to out_dir when possible);
-///   - `report.md`: `title`, the metrics table, the figures embedded, and the run directories.
+///   - `report.md`: `title`, the runs' notes, the metrics table (numbers rounded for people,
+///     strings unquoted, null as n/a), the figures embedded, and the input folders.
+/// Every figure is at least one panel (720 px) wide per run, wider when a word of its title would
+/// not fit; its title (`title`, then the figure's caption) is wrapped onto as many lines as it
+/// needs, so that it is never cut. Every time plot shades the run's `events`.
 /// Uses the `gnuplot` found on PATH with the pngcairo terminal when it exists, else png. Prints
 /// nothing to stdout or stderr.
 ///

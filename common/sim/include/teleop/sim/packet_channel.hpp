@@ -53,9 +53,11 @@ class PacketChannel {
     return newest_;
   }
 
-  /// Age of the held sample at t (t minus its send time): the delay the controller sees; 0 before
-  /// the first arrival.
-  double age_s(double t) const noexcept { return newest_seq_ < 0 ? 0.0 : t - newest_t_send_; }
+  /// Age of the held sample at t (t minus its send time): the delay the controller sees; NaN
+  /// before the first arrival (no sample, no delay: the figures stay empty there).
+  double age_s(double t) const noexcept {
+    return newest_seq_ < 0 ? std::numeric_limits<double>::quiet_NaN() : t - newest_t_send_;
+  }
   /// Transport delay of the held sample (its due time minus its send time); NaN before the first
   /// arrival.
   double transport_s() const noexcept {
