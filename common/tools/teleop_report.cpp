@@ -27,8 +27,7 @@ bool is_networked(const std::string& dir) {
 }
 
 // Each side recorded its own half; metrics::merge_sides joins them on the step time, padding a
-// side that has no record of a step (a restart, an early end), and says so. `notes` gets what a
-// reader of the report must know.
+// side that has no record of a step (a restart, an early end), and says so in `notes`.
 teleop::metrics::Merged merge_sides(const std::string& dir, std::vector<std::string>& notes) {
   teleop::recording::Contents m =
       teleop::recording::read((fs::path(dir) / "master" / "recording.pb").string());
@@ -45,20 +44,6 @@ teleop::metrics::Merged merge_sides(const std::string& dir, std::vector<std::str
     }
   }
   teleop::metrics::Merged merged = teleop::metrics::merge_sides(m, s);
-  if (const std::string early = teleop::metrics::ended_early(merged); !early.empty()) {
-    // Why it ended, from its side.json when it wrote one.
-    const bool master_gone = merged.master.last_t < merged.slave.last_t;
-    const fs::path side_json = fs::path(dir) / (master_gone ? "master" : "slave") / "side.json";
-    std::string why = " (no side.json: it did not end cleanly)";
-    if (fs::exists(side_json)) {
-      why.clear();
-      const teleop::json::Json j = teleop::json::read_json_file(side_json.string());
-      if (j.has("stopped") && j["stopped"].has("signal"))
-        why = " (stopped by " + j["stopped"]["signal"].str + ")";
-    }
-    notes.push_back(early + why + "; the " + (master_gone ? "slave" : "master") +
-                    "'s figures cover its whole run");
-  }
   for (const std::string& note : merged.notes) notes.push_back(note);
   auto loss = [&](const char* side) {
     const fs::path p = fs::path(dir) / side / "packets_in.csv";
@@ -89,17 +74,17 @@ std::vector<teleop::report::EventWindow> events_of(const teleop::recording::Cont
     const teleop::config::Scenario sc =
         teleop::config::parse_scenario(c.header.scenario_text, c.header.scenario_path);
     name = sc.name;
-    for (const auto& w : sc.op.torque) ev.push_back({w.t_start_s, w.t_end_s, "operator"});
-    for (const auto& w : sc.op.impedance) ev.push_back({w.t_start_s, w.t_end_s, "operator"});
+    for (const auto& w : sc.op.torque) ev.push_back({w.t_start_s, w.t_end_s, "operator", false});
+    for (const auto& w : sc.op.impedance) ev.push_back({w.t_start_s, w.t_end_s, "operator", false});
     for (const auto& w : sc.environment.passive)
-      ev.push_back({w.t_start_s, w.t_end_s, "contact (passive)"});
+      ev.push_back({w.t_start_s, w.t_end_s, "contact (passive)", false});
     for (const auto& w : sc.environment.torque)
-      ev.push_back({w.t_start_s, w.t_end_s, "contact (non-passive)"});
+      ev.push_back({w.t_start_s, w.t_end_s, "contact (non-passive)", false});
     for (const auto& [dir, link] : {std::pair{"forward", &sc.network.forward.link},
                                     std::pair{"backward", &sc.network.backward.link}}) {
       if (link->outage.duration_s > 0.0) {
         ev.push_back({link->outage.start_s, link->outage.start_s + link->outage.duration_s,
-                      std::string("outage, ") + dir});
+                      std::string("outage, ") + dir, false});
       }
     }
   } catch (const std::exception& e) {
@@ -113,12 +98,36 @@ std::vector<teleop::report::EventWindow> events_of(const teleop::recording::Cont
     for (const teleop::recording::StepRecord& r : c.steps) {
       const bool held = (master ? r.has_master : r.has_slave) && (master ? r.mode_m : r.mode_s) != 0;
       if (held && !in) t0 = r.t;
-      if (!held && in) ev.push_back({t0, r.t, master ? "hold, master" : "hold, slave"});
+      if (!held && in) ev.push_back({t0, r.t, master ? "hold, master" : "hold, slave", true});
       in = held;
     }
-    if (in) ev.push_back({t0, c.steps.back().t + h, master ? "hold, master" : "hold, slave"});
+    if (in) ev.push_back({t0, c.steps.back().t + h, master ? "hold, master" : "hold, slave", true});
   }
   return ev;
+}
+
+// The warning for a side that ended early, with why (its side.json) and the survivor's hold;
+// empty when neither did.
+std::string ended_early_note(const std::string& dir, const teleop::metrics::Merged& merged,
+                             const teleop::metrics::Metrics& m) {
+  const std::string early = teleop::metrics::ended_early(merged);
+  if (early.empty()) return "";
+  const bool master_gone = merged.master.last_t < merged.slave.last_t;
+  const fs::path side_json = fs::path(dir) / (master_gone ? "master" : "slave") / "side.json";
+  std::string why = " (it wrote no side.json: it did not end cleanly)";
+  if (fs::exists(side_json)) {
+    why.clear();
+    const teleop::json::Json j = teleop::json::read_json_file(side_json.string());
+    if (j.has("stopped") && j["stopped"].has("signal"))
+      why = " (stopped by " + j["stopped"]["signal"].str + ")";
+  }
+  const std::size_t entries = master_gone ? m.safe_hold_entries_slave : m.safe_hold_entries_master;
+  char hold[120];
+  std::snprintf(hold, sizeof hold, "safe hold %.2f s in %zu %s",
+                master_gone ? m.safe_hold_s_slave : m.safe_hold_s_master, entries,
+                entries == 1 ? "entry" : "entries");
+  return early + why + "; the " + (master_gone ? "slave" : "master") +
+         "'s figures cover its whole run (" + hold + ")";
 }
 
 }  // namespace
@@ -170,15 +179,16 @@ int main(int argc, char** argv) {
     for (std::size_t run_index = 0; run_index < runs.size(); ++run_index) {
       const std::string& dir = runs[run_index];
       std::optional<teleop::metrics::NetworkMetrics> net;
-      teleop::recording::Contents c;
       std::vector<std::string> notes;
+      std::optional<teleop::metrics::Merged> merged;
+      teleop::recording::Contents single;
       if (is_networked(dir)) {
-        teleop::metrics::Merged merged = merge_sides(dir, notes);
-        net = merged.network;
-        c = std::move(merged.run);
+        merged = merge_sides(dir, notes);
+        net = merged->network;
       } else {
-        c = teleop::recording::read((fs::path(dir) / "recording.pb").string());
+        single = teleop::recording::read((fs::path(dir) / "recording.pb").string());
       }
+      const teleop::recording::Contents& c = merged ? merged->run : single;
       if (!c.complete && !net) {
         std::cerr << "teleop-report: " << dir << ": recording "
                   << (c.truncated ? "truncated" : "unfinished (no footer)") << " after "
@@ -215,7 +225,9 @@ int main(int argc, char** argv) {
       teleop::metrics::Metrics m = acc.finish();
       m.network = net;
       std::ofstream((run_out / "metrics.json").string()) << teleop::metrics::to_json(m);
-      if (net) {
+      if (merged) {
+        const std::string early = ended_early_note(dir, *merged, m);
+        if (!early.empty()) notes.insert(notes.begin(), early);
         const std::string late = teleop::metrics::deadline_warning(net->deadline_miss_ratio, floor);
         if (!late.empty()) notes.push_back(late);
       }

@@ -37,14 +37,15 @@ teleop_add_gtest(test_sim LABEL unit
   SOURCES sim/test_channel.cpp sim/test_wiring.cpp
   LIBS teleop::sim teleop::recording)
 teleop_add_gtest(test_metrics LABEL unit
-  SOURCES metrics/test_metrics.cpp metrics/test_merge.cpp
+  SOURCES metrics/test_metrics.cpp metrics/test_merge.cpp metrics/test_rt_floor.cpp
   LIBS teleop::metrics)
 teleop_add_gtest(test_recording LABEL unit
   SOURCES recording/test_recording.cpp
   LIBS teleop::recording)
+find_package(ZLIB REQUIRED)  # test_report reads the PNGs back (zlib comes with libprotobuf-dev)
 teleop_add_gtest(test_report LABEL unit
   SOURCES report/test_report.cpp
-  LIBS teleop::report)
+  LIBS teleop::report ZLIB::ZLIB)
 teleop_add_gtest(test_link LABEL unit
   SOURCES netem/test_link.cpp
   LIBS teleop::netem_models teleop::alloc_counter)

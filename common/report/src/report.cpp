@@ -582,6 +582,7 @@ std::string event_color(const std::string& kind, std::size_t index) {
 }
 
 constexpr const char* kBandFill = "fillstyle transparent solid 0.15 noborder";
+constexpr const char* kStripFill = "fillstyle transparent solid 0.6 noborder";
 
 // The page title's lines and the canvas width: at least a panel per column, wider only when a
 // single word of the title would not fit; title, then the caption, each wrapped to the width.
@@ -671,16 +672,21 @@ void write_figure(std::ostream& gp, const Figure& fig, const std::vector<RunInpu
       gp << "set title " << gp_quote(p.title) << " noenhanced\n";
       // The run's event windows, behind the curves; one legend entry per kind.
       std::vector<std::string> kinds;
+      std::vector<bool> strips;
       for (const EventWindow& e : runs[r].events) {
         const double t0 = std::max(e.t0_s, t_range.first);
         const double t1 = std::min(e.t1_s, t_range.second);
         if (!(t0 <= t1)) continue;
-        if (std::find(kinds.begin(), kinds.end(), e.kind) == kinds.end()) kinds.push_back(e.kind);
+        if (std::find(kinds.begin(), kinds.end(), e.kind) == kinds.end()) {
+          kinds.push_back(e.kind);
+          strips.push_back(e.strip);
+        }
         const std::size_t k = static_cast<std::size_t>(
             std::find(kinds.begin(), kinds.end(), e.kind) - kinds.begin());
         gp << "set object rect from first " << gp_number(t0) << ", graph 0 to first "
-           << gp_number(t1) << ", graph 1 behind fillcolor rgb '" << event_color(e.kind, k)
-           << "' " << kBandFill << "\n";
+           << gp_number(t1) << (e.strip ? ", graph 0.06 front" : ", graph 1 behind")
+           << " fillcolor rgb '" << event_color(e.kind, k) << "' "
+           << (e.strip ? kStripFill : kBandFill) << "\n";
       }
       if (row.log_y) {  // the late window's start and the settling tolerance
         if (std::isfinite(runs[r].late_from_s)) {
@@ -706,7 +712,7 @@ void write_figure(std::ostream& gp, const Figure& fig, const std::vector<RunInpu
       }
       for (std::size_t k = 0; k < kinds.size(); ++k) {
         gp << ", \\\n     keyentry with boxes fillcolor rgb '" << event_color(kinds[k], k) << "' "
-           << kBandFill << " title " << gp_quote(kinds[k]);
+           << (strips[k] ? kStripFill : kBandFill) << " title " << gp_quote(kinds[k]);
       }
       gp << "\nunset object\nunset arrow\n";
     }

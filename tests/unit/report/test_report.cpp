@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -13,6 +14,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include <zlib.h>
 
 #include "teleop/report/report.hpp"
 
@@ -29,11 +32,79 @@ std::string read_all(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
+// A PNG as pngcairo writes it (8-bit RGB or RGBA, not interlaced), decoded to look at pixels.
+struct Image {
+  int width = 0, height = 0, channels = 0;
+  std::vector<unsigned char> px;  // rows top to bottom, `channels` bytes a pixel
+  bool dark(int x, int y) const {
+    const unsigned char* p = &px[(static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+                                  static_cast<std::size_t>(x)) *
+                                 static_cast<std::size_t>(channels)];
+    return p[0] < 128 && p[1] < 128 && p[2] < 128;
+  }
+};
+
+Image read_png(const fs::path& path) {
+  const std::string b = read_all(path);
+  auto be32 = [&](std::size_t at) {
+    return (static_cast<std::uint32_t>(static_cast<unsigned char>(b[at])) << 24) |
+           (static_cast<std::uint32_t>(static_cast<unsigned char>(b[at + 1])) << 16) |
+           (static_cast<std::uint32_t>(static_cast<unsigned char>(b[at + 2])) << 8) |
+           static_cast<std::uint32_t>(static_cast<unsigned char>(b[at + 3]));
+  };
+  Image img;
+  std::string idat;
+  for (std::size_t at = 8; at + 8 <= b.size();) {
+    const std::uint32_t len = be32(at);
+    const std::string type = b.substr(at + 4, 4);
+    if (type == "IHDR") {
+      img.width = static_cast<int>(be32(at + 8));
+      img.height = static_cast<int>(be32(at + 12));
+      if (b[at + 16] != 8 || b[at + 18] != 0 || b[at + 19] != 0 || b[at + 20] != 0)
+        throw std::runtime_error(path.string() + ": not an 8-bit non-interlaced PNG");
+      img.channels = b[at + 17] == 2 ? 3 : b[at + 17] == 6 ? 4 : 0;
+      if (img.channels == 0) throw std::runtime_error(path.string() + ": not RGB or RGBA");
+    } else if (type == "IDAT") {
+      idat += b.substr(at + 8, len);
+    }
+    at += 12 + len;
+  }
+  const std::size_t stride = static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.channels);
+  std::vector<unsigned char> raw((stride + 1) * static_cast<std::size_t>(img.height));
+  uLongf raw_len = static_cast<uLongf>(raw.size());
+  if (uncompress(raw.data(), &raw_len, reinterpret_cast<const Bytef*>(idat.data()),
+                 static_cast<uLong>(idat.size())) != Z_OK || raw_len != raw.size())
+    throw std::runtime_error(path.string() + ": bad image data");
+  img.px.assign(stride * static_cast<std::size_t>(img.height), 0);
+  const std::size_t bpp = static_cast<std::size_t>(img.channels);
+  for (std::size_t y = 0; y < static_cast<std::size_t>(img.height); ++y) {
+    const unsigned char filter = raw[y * (stride + 1)];
+    const unsigned char* in = &raw[y * (stride + 1) + 1];
+    unsigned char* out = &img.px[y * stride];
+    const unsigned char* up = y > 0 ? &img.px[(y - 1) * stride] : nullptr;
+    for (std::size_t i = 0; i < stride; ++i) {
+      const int a = i >= bpp ? out[i - bpp] : 0, u = up ? up[i] : 0,
+                c = (i >= bpp && up) ? up[i - bpp] : 0;
+      int pred = 0;
+      if (filter == 1) pred = a;
+      if (filter == 2) pred = u;
+      if (filter == 3) pred = (a + u) / 2;
+      if (filter == 4) {  // Paeth
+        const int p = a + u - c, pa = std::abs(p - a), pb = std::abs(p - u), pc = std::abs(p - c);
+        pred = (pa <= pb && pa <= pc) ? a : (pb <= pc ? u : c);
+      }
+      out[i] = static_cast<unsigned char>(in[i] + pred);
+    }
+  }
+  return img;
+}
+
 struct CsvOptions {
   std::size_t dof = 2;
   double duration_s = 3.0;
   bool operator_torque = true;  // Fh non-zero
   std::string drop_column;      // leave this column out of header and rows
+  std::vector<std::string> extra_columns;  // after dTs, e.g. "dTm_est"
   std::function<std::string(std::size_t row, const std::string& column, double value)> field;
 };
 
@@ -50,6 +121,8 @@ double synthetic_value(const std::string& c, double t, bool operator_torque) {
   if (c == "t") return t;
   if (c == "dTm") return 0.4 + 0.3 * std::sin(2.0 * t);
   if (c == "dTs") return 0.3 + 0.2 * std::sin(3.0 * t);
+  if (c == "dTm_est") return 0.41 + 0.3 * std::sin(2.0 * t);
+  if (c == "dTs_est") return 0.31 + 0.2 * std::sin(3.0 * t);
   const std::size_t us = c.find('_');
   const std::string p = c.substr(0, us);
   const double j = std::stod(c.substr(us + 1));
@@ -75,6 +148,7 @@ void write_csv(const fs::path& dir, const CsvOptions& o) {
   }
   cols.push_back("dTm");
   cols.push_back("dTs");
+  for (const std::string& c : o.extra_columns) cols.push_back(c);
 
   std::ofstream out(dir / "trajectory.csv");
   bool first = true;
@@ -177,6 +251,128 @@ TEST_F(ReportTest, OneRunTwoDofWritesFiguresScriptAndReport) {
   EXPECT_NE(gp.find("'../aftc/trajectory.csv'"), std::string::npos) << gp;  // relative path
   EXPECT_NE(gp.find("F_{h,1}"), std::string::npos);  // operator torque is non-zero
   EXPECT_EQ(gp.find("F_{e,1}"), std::string::npos);  // environment torque is zero throughout
+}
+
+TEST_F(ReportTest, EveryTitleIsWholeOnItsCanvas) {
+  // A title as teleop-report makes them, and one with a word no 720 px canvas can hold.
+  write_csv(root_ / "run", {});
+  for (const std::string& title :
+       {std::string("case3_environment_contact, aftc networked"),
+        std::string("an_unbreakable_title_word_that_is_much_wider_than_seven_hundred_and_twenty_"
+                    "pixels_at_13_pt")}) {
+    const fs::path out = root_ / ("out" + std::to_string(title.size()));
+    const ReportResult res = write_report({input("aftc-networked", (root_ / "run").string())},
+                                          out.string(), title);
+    for (const std::string& f : res.figures) {
+      const Image img = read_png(f);
+      bool title_ink = false;
+      for (int y = 0; y < 30; ++y)
+        for (int x = 0; x < img.width; ++x) title_ink = title_ink || img.dark(x, y);
+      EXPECT_TRUE(title_ink) << f << ": no title drawn";
+      // A cut title leaves ink at the canvas's edges; nothing else reaches them.
+      for (int y = 0; y < img.height; ++y) {
+        for (const int x : {0, 1, 2, img.width - 3, img.width - 2, img.width - 1}) {
+          ASSERT_FALSE(img.dark(x, y)) << f << " (" << img.width << " px wide): ink at x = " << x
+                                       << ", y = " << y << ": the title is cut";
+        }
+      }
+    }
+  }
+}
+
+TEST_F(ReportTest, EventWindowsAreShadedBandsClippedToTheRun) {
+  write_csv(root_ / "run", {});  // 0 to 3 s
+  RunInput run = input("aftc", (root_ / "run").string());
+  run.events = {{0.5, 1.5, "contact (passive)", false},
+                {2.0, 8.0, "contact (passive)", false},
+                {40.0, 48.0, "contact (non-passive)", false},
+                {1.0, 2.0, "hold, slave", true}};
+  const ReportResult res = write_report({run}, (root_ / "out").string(), "bands");
+  for (const std::string& f : res.figures) expect_png(f);
+  const std::string gp = read_all(root_ / "out" / "plots.gp");
+  EXPECT_NE(gp.find("set object rect from first 0.5, graph 0 to first 1.5, graph 1 behind "
+                    "fillcolor rgb '#009E73'"),
+            std::string::npos)
+      << gp;
+  EXPECT_NE(gp.find("set object rect from first 2, graph 0 to first 3, graph 1 behind"),
+            std::string::npos)
+      << "clipped to the x range";
+  EXPECT_EQ(gp.find("from first 40"), std::string::npos) << "outside the run: not drawn";
+  EXPECT_EQ(gp.find("contact (non-passive)"), std::string::npos) << "nor in the legend";
+  EXPECT_NE(gp.find("from first 1, graph 0 to first 2, graph 0.06 front"), std::string::npos)
+      << "a hold: a strip along the bottom";
+  // One legend entry per kind and panel: 6 figures x 2 rows (delays: 1) = 11 panels.
+  std::size_t entries = 0;
+  for (std::size_t at = 0; (at = gp.find("title 'contact (passive)'", at)) != std::string::npos;
+       ++at)
+    ++entries;
+  EXPECT_EQ(entries, 11u);
+}
+
+TEST_F(ReportTest, ErrorsOnALogScaleMarkTheLateWindowAndTheTolerance) {
+  write_csv(root_ / "run", {});
+  RunInput run = input("aftc", (root_ / "run").string());
+  run.late_from_s = 2.0;
+  run.settle_tol_rad = 0.02;
+  const ReportResult res = write_report({run}, (root_ / "out").string(), "log");
+  expect_png(res.figures[1]);
+  EXPECT_EQ(fs::path(res.figures[1]).filename(), "error_log.png");
+  const std::string gp = read_all(root_ / "out" / "plots.gp");
+  const std::string fig = gp.substr(gp.find("# ---- error_log.png"));
+  EXPECT_NE(fig.find("set logscale y"), std::string::npos);
+  EXPECT_NE(fig.find(":(abs($"), std::string::npos) << "|e| drawn";
+  EXPECT_NE(fig.find("set arrow from first 2, graph 0 to first 2, graph 1"), std::string::npos);
+  EXPECT_NE(fig.find("set arrow from graph 0, first 0.02 to graph 1, first 0.02"),
+            std::string::npos);
+  // Down to 1e-4 of the largest |e| (0.3 rad here), so a few mrad late stay visible.
+  EXPECT_NE(fig.find("set yrange [" ), std::string::npos);
+  EXPECT_NE(fig.find("unset logscale y"), std::string::npos) << "not leaking into later figures";
+}
+
+TEST_F(ReportTest, WithoutGroundTruthTheDelayEstimatesAreDrawnAndTheCaptionSaysWhy) {
+  CsvOptions o;
+  o.extra_columns = {"dTm_est", "dTs_est"};
+  o.field = [](std::size_t, const std::string& col, double v) {
+    return col == "dTm" || col == "dTs" ? std::string("nan") : std::to_string(v);
+  };
+  write_csv(root_ / "run", o);
+  const ReportResult res =
+      write_report({input("secured", (root_ / "run").string())}, (root_ / "out").string(), "s");
+  expect_png(res.figures.back());
+  const std::string gp = read_all(root_ / "out" / "plots.gp");
+  const std::string fig = gp.substr(gp.find("# ---- delays.png"));
+  const std::string est_col = std::to_string(1 + 12 * 2 + 2 + 1);  // dTm_est: after dTs
+  EXPECT_NE(fig.find("using 1:" + est_col + " "), std::string::npos) << fig;
+  EXPECT_NE(fig.find("estimate dT_{est}"), std::string::npos);
+  const std::string md = read_all(res.report_md);
+  EXPECT_NE(md.find("DDS-Security's full protection; the receivers' estimates dT_est are drawn"),
+            std::string::npos)
+      << md;
+}
+
+TEST_F(ReportTest, ReportMdFormatsMetricsListsInputFoldersAndWarnings) {
+  write_csv(root_ / "copy", {});
+  RunInput run = input("aftc-networked", (root_ / "copy").string(),
+                       {{"controller", "\"aftc\""},
+                        {"rms_error_late_rad", "null"},
+                        {"delay_fwd_ms", "{\"p50\": 684.0712, \"p99\": 1208.34, \"max\": null}"},
+                        {"safe_hold_s", "{\"master\": 0, \"slave\": 16.07}"}});
+  run.source_dir = "/data/runs/case3-interrupted";
+  run.notes = {"the master ended early, at t = 3.92 s"};
+  const ReportResult res = write_report({run}, (root_ / "out").string(), "md");
+  const std::string md = read_all(res.report_md);
+  EXPECT_EQ(md.find("{\""), std::string::npos) << "no raw JSON:\n" << md;
+  EXPECT_EQ(md.find("\"aftc\""), std::string::npos) << "strings unquoted:\n" << md;
+  EXPECT_NE(md.find("| controller | aftc |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| rms_error_late_rad | n/a |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| delay_fwd_ms | p50 684.1, p99 1208, max n/a |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| safe_hold_s | master 0, slave 16.07 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("## Warnings\n\n- **aftc-networked**: the master ended early, at t = 3.92 s"),
+            std::string::npos)
+      << md;
+  const std::string runs = md.substr(md.find("## Runs"));
+  EXPECT_NE(runs.find("`/data/runs/case3-interrupted`"), std::string::npos) << runs;
+  EXPECT_EQ(runs.find((root_ / "copy").string()), std::string::npos) << "not the report's copy";
 }
 
 TEST_F(ReportTest, ZeroExternalTorquesAreNotDrawn) {

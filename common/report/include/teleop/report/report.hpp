@@ -15,6 +15,9 @@ namespace teleop::report {
 struct EventWindow {
   double t0_s = 0.0, t1_s = 0.0;  ///< [s], t0_s <= t1_s
   std::string kind;               ///< legend text, e.g. "contact"
+  /// A strip along the bottom of the plot instead of the full height: for the run's own states
+  /// (a safety hold), which would otherwise blend with the scenario's windows.
+  bool strip = false;
 };
 
 /// One run to show: one column of panels in every figure and one column of the metrics table.
