@@ -11,6 +11,18 @@ gtest_discover_tests(test_sim_cases DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS system TIMEOUT 300)
 include(${CMAKE_CURRENT_SOURCE_DIR}/deploy_tests.cmake OPTIONAL)
 
+# teleop-report on a networked run whose master ended early (recordings split from teleop-sim's)
+# and on Case 3: warnings, the survivor's safety figures, event bands, the default title.
+add_executable(test_report_cli test_report_cli.cpp)
+target_link_libraries(test_report_cli PRIVATE teleop::test_support teleop::recording
+                                               GTest::gtest_main teleop::warnings)
+target_compile_definitions(test_report_cli PRIVATE
+  TELEOP_SIM_BIN="$<TARGET_FILE:teleop-sim>"
+  TELEOP_REPORT_BIN="$<TARGET_FILE:teleop-report>")
+add_dependencies(test_report_cli teleop-sim teleop-report)
+gtest_discover_tests(test_report_cli DISCOVERY_MODE PRE_TEST
+  PROPERTIES LABELS system TIMEOUT 120)
+
 add_executable(test_networked test_networked.cpp)
 target_link_libraries(test_networked PRIVATE teleop::test_support GTest::gtest_main teleop::warnings)
 target_compile_definitions(test_networked PRIVATE

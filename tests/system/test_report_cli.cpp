@@ -1,0 +1,119 @@
+// teleop-report as a user runs it on a networked run whose master ended early, and on Case 3 from
+// teleop-sim: the warnings, the survivor's safety figures, the event bands, the default title.
+// The networked run is made from a teleop-sim recording split into the two sides' halves, so the
+// test needs no DDS and no real time.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "command.hpp"
+#include "teleop/core/json.hpp"
+#include "teleop/recording/recording.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kOut = fs::path(TELEOP_BINARY_DIR) / "test-out" / "report_cli";
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+teleop::testing::CommandResult run(const std::string& cmd) {
+  return teleop::testing::run_command("timeout 120 " + cmd + " 2>&1");
+}
+
+// Case 3 for 6 s from teleop-sim, into kOut/name.
+fs::path case3(const std::string& name) {
+  const fs::path dir = kOut / name;
+  fs::remove_all(dir);
+  const auto r = run(std::string(TELEOP_SIM_BIN) + " --scenario " TELEOP_SOURCE_DIR
+                     "/deploy/scenarios/case3_environment_contact.pbtxt --duration 6 --out " +
+                     dir.string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  return dir;
+}
+
+TEST(ReportCli, ASideThatEndedEarlyIsNamedAndTheSurvivorsHoldIsReported) {
+  const teleop::recording::Contents sim =
+      teleop::recording::read((case3("sim") / "recording.pb").string());
+  ASSERT_EQ(sim.steps.size(), 6000u);
+  // The master stopped at 3 s; the slave ran on and held from then (its watchdog). One master
+  // step in ten started 2 ms late: 300 misses in the 9000 steps of both sides.
+  const fs::path run_dir = kOut / "interrupted";
+  fs::remove_all(run_dir);
+  for (const bool master : {true, false}) {
+    const fs::path side = run_dir / (master ? "master" : "slave");
+    fs::create_directories(side);
+    teleop::recording::Writer w((side / "recording.pb").string(), sim.header);
+    for (std::size_t k = 0; k < sim.steps.size(); ++k) {
+      teleop::recording::StepRecord r = sim.steps[k];
+      if (master && r.t >= 3.0) break;
+      r.lateness_s = master && k % 10 == 0 ? 2e-3 : 0.0;
+      if (!master) r.mode_s = r.t >= 3.0 ? 1 : 0;
+      w.write(r);
+    }
+    w.close();
+  }
+  std::ofstream(run_dir / "master" / "side.json")
+      << "{\"side\": \"master\", \"samples_rejected\": 0, \"stopped\": {\"signal\": \"SIGINT\"}}\n";
+  std::ofstream(run_dir / "slave" / "side.json") << "{\"side\": \"slave\", \"samples_rejected\": 0}\n";
+  std::ofstream(kOut / "floor.json") << "{\"floor_miss_ratio\": 0.004}\n";
+
+  const fs::path out = kOut / "interrupted-report";
+  fs::remove_all(out);
+  const auto r = run("env TELEOP_RT_FLOOR=" + (kOut / "floor.json").string() + " " TELEOP_REPORT_BIN
+                     " " + run_dir.string() + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("warning: " + run_dir.string() +
+                          ": the master ended early, at t = 3.00 s, 3.00 s before the slave's end "
+                          "(stopped by SIGINT); the slave's figures cover its whole run (safe "
+                          "hold 3.00 s in 1 entry)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("deadline misses 3.33 % of the steps, 8.3 x this machine's floor of "
+                          "0.40 % (" + (kOut / "floor.json").string() + ")"),
+            std::string::npos)
+      << r.output;
+  const teleop::json::Json m =
+      teleop::json::read_json_file((out / "aftc-networked" / "metrics.json").string());
+  EXPECT_NEAR(m["safe_hold_s"]["slave"].num(), 3.0, 1e-9);
+  EXPECT_TRUE(fs::exists(out / "safety.png"));
+  const std::string gp = slurp(out / "plots.gp");
+  EXPECT_NE(gp.find("title 'hold, slave'"), std::string::npos);
+  EXPECT_NE(gp.find("from first 3, graph 0 to first 5.99, graph 0.06 front"), std::string::npos)
+      << "the hold strip to the end of the slave's run (the x range's end)";
+  const std::string md = slurp(out / "report.md");
+  EXPECT_NE(md.find("# case3_environment_contact, aftc networked\n"), std::string::npos) << md;
+  EXPECT_NE(md.find("## Warnings"), std::string::npos);
+  EXPECT_NE(md.find("| `" + run_dir.string() + "` |"), std::string::npos) << "the input folder";
+  EXPECT_EQ(md.find("{\"p50\""), std::string::npos) << md;
+}
+
+TEST(ReportCli, Case3ContactsAreBandsAndTheTitleNamesTheScenario) {
+  const fs::path dir = case3("case3");
+  const fs::path out = kOut / "case3-report";
+  fs::remove_all(out);
+  const auto r = run(std::string(TELEOP_REPORT_BIN) + " " + dir.string() + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string gp = slurp(out / "plots.gp");
+  // The passive contact of 2-8 s, clipped to the 6 s run; the non-passive one (40-48 s) is not
+  // in it.
+  EXPECT_NE(gp.find("set object rect from first 2, graph 0 to first 5.99, graph 1 behind"),
+            std::string::npos)
+      << gp.substr(0, 3000);
+  EXPECT_NE(gp.find("title 'contact (passive)'"), std::string::npos);
+  EXPECT_NE(gp.find("title \"case3_environment_contact, aftc\\nPosition errors"),
+            std::string::npos)
+      << "the default title, and the caption on its own line when both do not fit";
+  EXPECT_NE(slurp(out / "report.md").find("# case3_environment_contact, aftc\n"),
+            std::string::npos);
+}
+
+}  // namespace
