@@ -7,15 +7,15 @@
 #include <optional>
 #include <set>
 
+#include "teleop/config/scenario.hpp"
 #include "teleop/core/json.hpp"
-#include "teleop/netem/link.hpp"
-#include "teleop/recording/recording.hpp"
-#include "teleop/report/report.hpp"
 #include "teleop/metrics/merge.hpp"
 #include "teleop/metrics/metrics.hpp"
 #include "teleop/metrics/rt_floor.hpp"
 #include "teleop/metrics/trajectory_csv.hpp"
-#include "teleop/config/scenario.hpp"
+#include "teleop/netem/link.hpp"
+#include "teleop/recording/recording.hpp"
+#include "teleop/report/report.hpp"
 
 namespace fs = std::filesystem;
 
@@ -96,7 +96,8 @@ std::vector<teleop::report::EventWindow> events_of(const teleop::recording::Cont
     bool in = false;
     double t0 = 0.0;
     for (const teleop::recording::StepRecord& r : c.steps) {
-      const bool held = (master ? r.has_master : r.has_slave) && (master ? r.mode_m : r.mode_s) != 0;
+      const bool held =
+          (master ? r.has_master : r.has_slave) && (master ? r.mode_m : r.mode_s) != 0;
       if (held && !in) t0 = r.t;
       if (!held && in) ev.push_back({t0, r.t, master ? "hold, master" : "hold, slave", true});
       in = held;

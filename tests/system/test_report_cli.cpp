@@ -33,7 +33,8 @@ teleop::testing::CommandResult run(const std::string& cmd) {
 fs::path case3(const std::string& name) {
   const fs::path dir = kOut / name;
   fs::remove_all(dir);
-  const auto r = run(std::string(TELEOP_SIM_BIN) + " --scenario " TELEOP_SOURCE_DIR
+  const auto r = run(std::string(TELEOP_SIM_BIN) +
+                     " --scenario " TELEOP_SOURCE_DIR
                      "/deploy/scenarios/case3_environment_contact.pbtxt --duration 6 --out " +
                      dir.string());
   EXPECT_EQ(r.exit_code, 0) << r.output;
@@ -63,13 +64,14 @@ TEST(ReportCli, ASideThatEndedEarlyIsNamedAndTheSurvivorsHoldIsReported) {
   }
   std::ofstream(run_dir / "master" / "side.json")
       << "{\"side\": \"master\", \"samples_rejected\": 0, \"stopped\": {\"signal\": \"SIGINT\"}}\n";
-  std::ofstream(run_dir / "slave" / "side.json") << "{\"side\": \"slave\", \"samples_rejected\": 0}\n";
+  std::ofstream(run_dir / "slave" / "side.json")
+      << "{\"side\": \"slave\", \"samples_rejected\": 0}\n";
   std::ofstream(kOut / "floor.json") << "{\"floor_miss_ratio\": 0.004}\n";
 
   const fs::path out = kOut / "interrupted-report";
   fs::remove_all(out);
-  const auto r = run("env TELEOP_RT_FLOOR=" + (kOut / "floor.json").string() + " " TELEOP_REPORT_BIN
-                     " " + run_dir.string() + " --out " + out.string());
+  const auto r = run("env TELEOP_RT_FLOOR=" + (kOut / "floor.json").string() +
+                     " " TELEOP_REPORT_BIN " " + run_dir.string() + " --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("warning: " + run_dir.string() +
                           ": the master ended early, at t = 3.00 s, 3.00 s before the slave's end "
@@ -78,7 +80,8 @@ TEST(ReportCli, ASideThatEndedEarlyIsNamedAndTheSurvivorsHoldIsReported) {
             std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("deadline misses 3.33 % of the steps, 8.3 x this machine's floor of "
-                          "0.40 % (" + (kOut / "floor.json").string() + ")"),
+                          "0.40 % (" +
+                          (kOut / "floor.json").string() + ")"),
             std::string::npos)
       << r.output;
   const teleop::json::Json m =
@@ -100,7 +103,8 @@ TEST(ReportCli, Case3ContactsAreBandsAndTheTitleNamesTheScenario) {
   const fs::path dir = case3("case3");
   const fs::path out = kOut / "case3-report";
   fs::remove_all(out);
-  const auto r = run(std::string(TELEOP_REPORT_BIN) + " " + dir.string() + " --out " + out.string());
+  const auto r =
+      run(std::string(TELEOP_REPORT_BIN) + " " + dir.string() + " --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string gp = slurp(out / "plots.gp");
   // The passive contact of 2-8 s, clipped to the 6 s run; the non-passive one (40-48 s) is not
@@ -109,8 +113,7 @@ TEST(ReportCli, Case3ContactsAreBandsAndTheTitleNamesTheScenario) {
             std::string::npos)
       << gp.substr(0, 3000);
   EXPECT_NE(gp.find("title 'contact (passive)'"), std::string::npos);
-  EXPECT_NE(gp.find("title \"case3_environment_contact, aftc\\nPosition errors"),
-            std::string::npos)
+  EXPECT_NE(gp.find("title \"case3_environment_contact, aftc\\nPosition errors"), std::string::npos)
       << "the default title, and the caption on its own line when both do not fit";
   EXPECT_NE(slurp(out / "report.md").find("# case3_environment_contact, aftc\n"),
             std::string::npos);

@@ -356,16 +356,14 @@ TEST(BadInput, TraceWithDropRowsUnderThePaperChannelExitsTwo) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const teleop::csv::Table csv = teleop::csv::read((dir / "trajectory.csv").string());
   EXPECT_EQ(csv.rows.size(), 300u);
-  // The ages at use are finite throughout; the transport delays are NaN ("no sample yet") only
-  // before the first sample arrives, finite after.
+  // The ages at use and the transport delays are NaN ("no sample yet": nothing to plot, no 0 s)
+  // only before the first sample arrives, finite after.
   const std::size_t age = csv.column("dTm"), transport = csv.column("dTm_transport");
   bool arrived = false;
   for (const std::vector<double>& row : csv.rows) {
-    EXPECT_FALSE(std::isnan(row[age])) << "t = " << row[0];
     arrived = arrived || !std::isnan(row[transport]);
-    if (arrived) {
-      EXPECT_FALSE(std::isnan(row[transport])) << "t = " << row[0];
-    }
+    EXPECT_EQ(std::isnan(row[age]), !arrived) << "t = " << row[0];
+    EXPECT_EQ(std::isnan(row[transport]), !arrived) << "t = " << row[0];
   }
   EXPECT_TRUE(arrived);
 }

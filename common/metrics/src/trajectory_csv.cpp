@@ -58,7 +58,8 @@ void TrajectoryCsv::add(const recording::StepRecord& s) {
   for (const std::vector<double>* v : {&s.dem, &s.des}) {
     for (int j = 0; j < dof_; ++j) put((*v)[static_cast<size_t>(j)]);
   }
-  put(s.has_master ? static_cast<double>(s.mode_m) : NAN);  // a side with no record of this step has no mode
+  put(s.has_master ? static_cast<double>(s.mode_m)
+                   : NAN);  // a side with no record of this step has no mode
   put(s.has_slave ? static_cast<double>(s.mode_s) : NAN);
   put(s.dtm_transport);
   put(s.dts_transport);

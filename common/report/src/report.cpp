@@ -572,9 +572,8 @@ std::string gp_lines(const std::vector<std::string>& lines) {
 // cycled.
 std::string event_color(const std::string& kind, std::size_t index) {
   const std::pair<const char*, const char*> fixed[] = {
-      {"operator", "#E69F00"},    {"contact (non-passive)", "#56B4E9"},
-      {"contact", "#009E73"},     {"outage", "#555555"},
-      {"hold, slave", "#882255"}, {"hold", "#CC79A7"}};
+      {"operator", "#E69F00"}, {"contact (non-passive)", "#56B4E9"}, {"contact", "#009E73"},
+      {"outage", "#555555"},   {"hold, slave", "#882255"},           {"hold", "#CC79A7"}};
   for (const auto& [prefix, color] : fixed)
     if (kind.rfind(prefix, 0) == 0) return color;
   constexpr const char* kOthers[] = {"#F0E442", "#0072B2", "#D55E00"};
@@ -594,8 +593,8 @@ std::pair<std::vector<std::string>, int> page_title(const std::string& title,
     while (pos <= text.size()) {
       std::size_t end = text.find(' ', pos);
       if (end == std::string::npos) end = text.size();
-      width = std::max(width, text_width_px(text.substr(pos, end - pos), kPageTitlePt) +
-                                  2 * kTitleMarginPx);
+      width = std::max(
+          width, text_width_px(text.substr(pos, end - pos), kPageTitlePt) + 2 * kTitleMarginPx);
       pos = end + 1;
     }
   }
@@ -619,7 +618,8 @@ void write_figure(std::ostream& gp, const Figure& fig, const std::vector<RunInpu
   int panel_width = kPanelWidthPx;
   for (const Row& row : fig.rows)
     for (const Panel& p : row.panels)
-      panel_width = std::max(panel_width, text_width_px(p.title, kPanelTitlePt) + 2 * kTitleMarginPx);
+      panel_width =
+          std::max(panel_width, text_width_px(p.title, kPanelTitlePt) + 2 * kTitleMarginPx);
   const auto [title_lines, width] =
       page_title(title, fig.caption, panel_width * static_cast<int>(n_cols));
   const int height = kPanelHeightPx * static_cast<int>(n_rows) + kPageTitlePx +
@@ -681,8 +681,8 @@ void write_figure(std::ostream& gp, const Figure& fig, const std::vector<RunInpu
           kinds.push_back(e.kind);
           strips.push_back(e.strip);
         }
-        const std::size_t k = static_cast<std::size_t>(
-            std::find(kinds.begin(), kinds.end(), e.kind) - kinds.begin());
+        const std::size_t k =
+            static_cast<std::size_t>(std::find(kinds.begin(), kinds.end(), e.kind) - kinds.begin());
         gp << "set object rect from first " << gp_number(t0) << ", graph 0 to first "
            << gp_number(t1) << (e.strip ? ", graph 0.06 front" : ", graph 1 behind")
            << " fillcolor rgb '" << event_color(e.kind, k) << "' "
@@ -690,9 +690,8 @@ void write_figure(std::ostream& gp, const Figure& fig, const std::vector<RunInpu
       }
       if (row.log_y) {  // the late window's start and the settling tolerance
         if (std::isfinite(runs[r].late_from_s)) {
-          gp << "set arrow from first " << gp_number(runs[r].late_from_s)
-             << ", graph 0 to first " << gp_number(runs[r].late_from_s)
-             << ", graph 1 nohead dt 3 lw 1.5 lc rgb '#444444'\n";
+          gp << "set arrow from first " << gp_number(runs[r].late_from_s) << ", graph 0 to first "
+             << gp_number(runs[r].late_from_s) << ", graph 1 nohead dt 3 lw 1.5 lc rgb '#444444'\n";
         }
         if (std::isfinite(runs[r].settle_tol_rad) && runs[r].settle_tol_rad > 0.0) {
           gp << "set arrow from graph 0, first " << gp_number(runs[r].settle_tol_rad)
@@ -707,8 +706,9 @@ void write_figure(std::ostream& gp, const Figure& fig, const std::vector<RunInpu
         const Curve& c = p.curves[k];
         const std::string y_col = std::to_string(trs[r].column(c.column) + 1);
         if (k > 0) gp << ", \\\n     ";
-        gp << file_var << " skip 1 using " << t_col << ":" << (c.abs ? "(abs($" + y_col + "))" : y_col)
-           << " with lines " << c.style << " title " << gp_quote(c.legend);
+        gp << file_var << " skip 1 using " << t_col << ":"
+           << (c.abs ? "(abs($" + y_col + "))" : y_col) << " with lines " << c.style << " title "
+           << gp_quote(c.legend);
       }
       for (std::size_t k = 0; k < kinds.size(); ++k) {
         gp << ", \\\n     keyentry with boxes fillcolor rgb '" << event_color(kinds[k], k) << "' "
@@ -965,9 +965,8 @@ std::string report_text(const std::vector<RunInput>& runs, const std::vector<Tra
   for (std::size_t r = 0; r < runs.size(); ++r) {
     const ColumnStats& t = trs[r].stats_of("t");
     const std::string& dir = runs[r].source_dir.empty() ? runs[r].run_dir : runs[r].source_dir;
-    md << "| " << md_cell(run_label(runs[r], r)) << " | `" << md_cell(dir) << "` | "
-       << trs[r].dof << " | " << trs[r].rows << " | " << gp_number(t.min) << " to "
-       << gp_number(t.max) << " |\n";
+    md << "| " << md_cell(run_label(runs[r], r)) << " | `" << md_cell(dir) << "` | " << trs[r].dof
+       << " | " << trs[r].rows << " | " << gp_number(t.min) << " to " << gp_number(t.max) << " |\n";
   }
   md << "\nThe figures were drawn by gnuplot from `" << kScriptFile
      << "`; edit it and run `gnuplot " << kScriptFile << "` in this directory to redraw.\n";

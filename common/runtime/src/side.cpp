@@ -206,9 +206,9 @@ int run_dof(const SideOptions& o) {
   }
   // Printed with --quiet too: it is a warning, not the status line.
   const std::string late = metrics::deadline_warning(
-      report.steps_run > 0 ? static_cast<double>(report.deadline_misses) /
-                                 static_cast<double>(report.steps_run)
-                           : NAN,
+      report.steps_run > 0
+          ? static_cast<double>(report.deadline_misses) / static_cast<double>(report.steps_run)
+          : NAN,
       metrics::rt_floor());
   if (!late.empty()) std::fprintf(stderr, "%s: warning: %s\n", name, late.c_str());
   return o.stop->load() ? 130 : 0;

@@ -73,7 +73,8 @@ TEST(Merge, ASideThatEndedEarlyIsNamedAndTheSurvivorKeepsItsHold) {
   for (recording::StepRecord& r : m.steps) r.dt_est_s = 0.25;
   for (recording::StepRecord& r : s.steps) r.dt_est_s = 0.35;
   const Merged merged = merge_sides(m, s);
-  EXPECT_EQ(ended_early(merged), "the master ended early, at t = 4.00 s, 6.00 s before the slave's end");
+  EXPECT_EQ(ended_early(merged),
+            "the master ended early, at t = 4.00 s, 6.00 s before the slave's end");
   EXPECT_DOUBLE_EQ(merged.master.last_t, 3.0);
   EXPECT_DOUBLE_EQ(merged.slave.last_t, 9.0);
   // Each direction's estimate from its receiver: the slave's is the forward one.

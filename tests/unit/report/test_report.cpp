@@ -1,6 +1,7 @@
 // Tests of teleop::report::write_report on synthetic trajectory.csv files (needs gnuplot on PATH).
 #include <gtest/gtest.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <cmath>
 #include <cstdint>
@@ -15,8 +16,6 @@
 #include <string>
 #include <vector>
 
-#include <zlib.h>
-
 #include "teleop/report/report.hpp"
 
 namespace teleop::report {
@@ -24,8 +23,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const char* const kFigures[] = {"position_errors.png", "error_log.png", "velocities.png", "torques.png",
-                                "tracking.png", "delays.png"};
+const char* const kFigures[] = {"position_errors.png", "error_log.png", "velocities.png",
+                                "torques.png",         "tracking.png",  "delays.png"};
 
 std::string read_all(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -69,11 +68,13 @@ Image read_png(const fs::path& path) {
     }
     at += 12 + len;
   }
-  const std::size_t stride = static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.channels);
+  const std::size_t stride =
+      static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.channels);
   std::vector<unsigned char> raw((stride + 1) * static_cast<std::size_t>(img.height));
   uLongf raw_len = static_cast<uLongf>(raw.size());
   if (uncompress(raw.data(), &raw_len, reinterpret_cast<const Bytef*>(idat.data()),
-                 static_cast<uLong>(idat.size())) != Z_OK || raw_len != raw.size())
+                 static_cast<uLong>(idat.size())) != Z_OK ||
+      raw_len != raw.size())
     throw std::runtime_error(path.string() + ": bad image data");
   img.px.assign(stride * static_cast<std::size_t>(img.height), 0);
   const std::size_t bpp = static_cast<std::size_t>(img.channels);
@@ -261,8 +262,8 @@ TEST_F(ReportTest, EveryTitleIsWholeOnItsCanvas) {
         std::string("an_unbreakable_title_word_that_is_much_wider_than_seven_hundred_and_twenty_"
                     "pixels_at_13_pt")}) {
     const fs::path out = root_ / ("out" + std::to_string(title.size()));
-    const ReportResult res = write_report({input("aftc-networked", (root_ / "run").string())},
-                                          out.string(), title);
+    const ReportResult res =
+        write_report({input("aftc-networked", (root_ / "run").string())}, out.string(), title);
     for (const std::string& f : res.figures) {
       const Image img = read_png(f);
       bool title_ink = false;
@@ -325,7 +326,7 @@ TEST_F(ReportTest, ErrorsOnALogScaleMarkTheLateWindowAndTheTolerance) {
   EXPECT_NE(fig.find("set arrow from graph 0, first 0.02 to graph 1, first 0.02"),
             std::string::npos);
   // Down to 1e-4 of the largest |e| (0.3 rad here), so a few mrad late stay visible.
-  EXPECT_NE(fig.find("set yrange [" ), std::string::npos);
+  EXPECT_NE(fig.find("set yrange ["), std::string::npos);
   EXPECT_NE(fig.find("unset logscale y"), std::string::npos) << "not leaking into later figures";
 }
 
@@ -393,8 +394,10 @@ TEST_F(ReportTest, TwoRunsThreeDofShareOneTablePanelsSideBySide) {
   write_csv(root_ / "ftc", with_dof(3, 2.0));
   const fs::path out = root_ / "cmp";
   const std::vector<RunInput> runs = {
-      input("aftc", (root_ / "aftc").string(), {{"rms_error_late_rad", "0.0123"}, {"bounded", "true"}}),
-      input("ftc", (root_ / "ftc").string(), {{"rms_error_late_rad", "0.0456"}, {"chatter", "9.9"}})};
+      input("aftc", (root_ / "aftc").string(),
+            {{"rms_error_late_rad", "0.0123"}, {"bounded", "true"}}),
+      input("ftc", (root_ / "ftc").string(),
+            {{"rms_error_late_rad", "0.0456"}, {"chatter", "9.9"}})};
 
   const ReportResult res = write_report(runs, out.string(), "AFTC vs FTC");
 

@@ -2,8 +2,8 @@
 #pragma once
 
 #include <cstdint>
-#include <limits>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
