@@ -172,7 +172,7 @@ TEST(TrajectoryCsv, HeaderAndRowSpacing) {
   EXPECT_EQ(header,
             "t,qm_1,qm_2,qs_1,qs_2,dqm_1,dqm_2,dqs_1,dqs_2,em_1,em_2,es_1,es_2,Sm_1,Sm_2,Ss_1,Ss_2,"
             "Fm_1,Fm_2,Fs_1,Fs_2,Fh_1,Fh_2,Fe_1,Fe_2,dTm,dTs,dem_1,dem_2,des_1,des_2,mode_m,mode_s,"
-            "dTm_transport,dTs_transport");
+            "dTm_transport,dTs_transport,dTm_est,dTs_est");
   EXPECT_EQ(r0.substr(0, 9), "0.000000,");
   EXPECT_EQ(r1.substr(0, 9), "0.010000,");
   int rows = 2;
@@ -241,7 +241,10 @@ TEST(Metrics, AnEmptyLateWindowIsNullAndNaNotZero) {
   const CommandResult rep = run(std::string(TELEOP_REPORT_BIN) + " " + dir.string() + " --out " +
                                 (dir / "report").string());
   ASSERT_EQ(rep.exit_code, 0) << rep.output;
-  EXPECT_NE(rep.output.find(dir.string() + ": " + warning), std::string::npos) << rep.output;
+  EXPECT_NE(rep.output.find("teleop-report: warning: " + dir.string() + ": " +
+                            warning.substr(std::string("warning: ").size())),
+            std::string::npos)
+      << rep.output;
   for (const fs::path& m : {dir / "metrics.json", dir / "report" / "aftc" / "metrics.json"}) {
     const Json j = teleop::json::read_json_file(m.string());
     EXPECT_EQ(j["rms_error_late_rad"].type, Json::Type::kNull) << m;
@@ -400,16 +403,14 @@ TEST(BadInput, TraceWithDropRowsUnderThePaperChannelExitsTwo) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const teleop::csv::Table csv = teleop::csv::read((dir / "trajectory.csv").string());
   EXPECT_EQ(csv.rows.size(), 300u);
-  // The ages at use are finite throughout; the transport delays are NaN ("no sample yet") only
-  // before the first sample arrives, finite after.
+  // The ages at use and the transport delays are NaN ("no sample yet": nothing to plot, no 0 s)
+  // only before the first sample arrives, finite after.
   const std::size_t age = csv.column("dTm"), transport = csv.column("dTm_transport");
   bool arrived = false;
   for (const std::vector<double>& row : csv.rows) {
-    EXPECT_FALSE(std::isnan(row[age])) << "t = " << row[0];
     arrived = arrived || !std::isnan(row[transport]);
-    if (arrived) {
-      EXPECT_FALSE(std::isnan(row[transport])) << "t = " << row[0];
-    }
+    EXPECT_EQ(std::isnan(row[age]), !arrived) << "t = " << row[0];
+    EXPECT_EQ(std::isnan(row[transport]), !arrived) << "t = " << row[0];
   }
   EXPECT_TRUE(arrived);
 }
