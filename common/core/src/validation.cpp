@@ -72,4 +72,11 @@ ConfigError::ConfigError(const std::string& source, std::vector<Problem> problem
 
 ConfigError::ConfigError(const std::string& message) : std::runtime_error(message) {}
 
+bool is_ipv4_address(const std::string& text) {
+  unsigned a, b, c, d;
+  char tail;
+  return std::sscanf(text.c_str(), "%u.%u.%u.%u%c", &a, &b, &c, &d, &tail) == 4 && a <= 255 &&
+         b <= 255 && c <= 255 && d <= 255;
+}
+
 }  // namespace teleop

@@ -45,6 +45,8 @@ transport::SessionDigest session_digest(const SideOptions& o, int dof) {
   mine.scenario_hash = transport::hash_text(o.scenario.text);
   mine.scenario_name = o.scenario.name;
   mine.software_version = kVersion;
+  mine.clock_mode = transport::to_string(o.clock_mode);
+  mine.period_ns = static_cast<std::uint64_t>(std::llround(o.scenario.simulation.step_s * 1e9));
   return mine;
 }
 

@@ -47,7 +47,10 @@ void SideLoop<N>::step(std::int64_t k, std::int64_t now_mono_ns, bool peer_lost,
   out.seq = static_cast<std::uint64_t>(k);
   out.echo_t_send_ns = have_remote_ ? remote_.t_send_ns : 0;
   out.echo_t_recv_ns = have_remote_ ? remote_.t_recv_ns : 0;
-  out.flags = 0;
+  // The supervisor's mode on the wire, for observers (teleop-monitor); the peer ignores it.
+  out.flags = r.mode == control::SafetyMode::kHold     ? transport::kFlagSafeHold
+              : r.mode == control::SafetyMode::kResume ? transport::kFlagResuming
+                                                       : 0u;
   out.dof = N;
   log.k = k;
   log.t = t;

@@ -9,6 +9,7 @@
 
 #include "teleop/runtime/side.hpp"
 #include "teleop/core/time.hpp"
+#include "teleop/core/validation.hpp"
 
 namespace teleop::runtime {
 namespace {
@@ -76,10 +77,7 @@ int side_main(int argc, char** argv, transport::Side side) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   for (const std::string& ip : o.peers) {
-    unsigned a, b, c, d;
-    char tail;
-    if (std::sscanf(ip.c_str(), "%u.%u.%u.%u%c", &a, &b, &c, &d, &tail) != 4 || a > 255 ||
-        b > 255 || c > 255 || d > 255) {
+    if (!is_ipv4_address(ip)) {
       std::cerr << "teleop-" << name << ": --peer " << ip
                 << ": expected an IPv4 address like 10.0.0.2\n";
       return 2;

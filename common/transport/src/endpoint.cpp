@@ -3,8 +3,6 @@
 
 #include "teleop/core/time.hpp"
 
-#include <fastrtps/utils/IPLocator.h>
-
 #include <time.h>
 
 #include <cmath>
@@ -23,6 +21,7 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "qos.hpp"
 #include "teleopPubSubTypes.h"
 
 namespace teleop::transport {
@@ -43,7 +42,8 @@ const char* to_string(PeerGone g) noexcept {
   return "unknown";
 }
 
-static_assert(teleop::kFlagShuttingDown == kFlagShuttingDown && teleop::kFlagSafeHold == kFlagSafeHold,
+static_assert(teleop::kFlagShuttingDown == kFlagShuttingDown && teleop::kFlagSafeHold == kFlagSafeHold &&
+                  teleop::kFlagResuming == kFlagResuming,
               "sample.hpp's flags are the IDL's");
 
 std::uint64_t EndpointCounters::rejected_total() const noexcept {
@@ -63,9 +63,9 @@ std::uint64_t hash_text(const std::string& text) noexcept {
 
 namespace {
 
-constexpr const char* kMasterTopic = "teleop_master_state";
-constexpr const char* kSlaveTopic = "teleop_slave_state";
-constexpr const char* kSessionTopic = "teleop_session";
+using detail::kMasterTopic;
+using detail::kSessionTopic;
+using detail::kSlaveTopic;
 
 void to_idl(const SessionDigest& d, teleop::SessionInfo& s) {
   s.side(d.side);
@@ -75,6 +75,8 @@ void to_idl(const SessionDigest& d, teleop::SessionInfo& s) {
   s.scenario_name(d.scenario_name.substr(0, 64));
   s.software_version(d.software_version.substr(0, 32));
   s.start_unix_ns(d.start_unix_ns);
+  s.clock_mode(d.clock_mode.substr(0, 24));
+  s.period_ns(d.period_ns);
 }
 
 using Prefix = eprosima::fastrtps::rtps::GuidPrefix_t;
@@ -86,17 +88,6 @@ std::array<std::uint8_t, 12> to_bytes(const Prefix& p) {
   return b;
 }
 
-SessionDigest from_idl(const teleop::SessionInfo& s) {
-  SessionDigest d;
-  d.side = s.side();
-  d.dof = s.dof();
-  d.controller = s.controller();
-  d.scenario_hash = s.scenario_hash();
-  d.scenario_name = s.scenario_name();
-  d.software_version = s.software_version();
-  d.start_unix_ns = s.start_unix_ns();
-  return d;
-}
 
 }  // namespace
 
@@ -225,7 +216,7 @@ struct Endpoint::Impl : dds::DataReaderListener {
     dds::SampleInfo info;
     while (reader->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data || s.side() == to_string(opt.side)) continue;
-      SessionDigest d = from_idl(s);
+      SessionDigest d = detail::from_idl(s);
       d.participant = to_bytes(info.sample_identity.writer_guid().guidPrefix);
       std::lock_guard<std::mutex> lock(mu);
       if (!pinned) {
@@ -280,19 +271,7 @@ struct Endpoint::Impl : dds::DataReaderListener {
         peer_writer = writer;
         have_writer = true;
       }
-      StateSample s;
-      s.seq = js.seq();
-      s.t_send_ns = js.t_send_ns();
-      s.echo_t_send_ns = js.echo_t_send_ns();
-      s.echo_t_recv_ns = js.echo_t_recv_ns();
-      s.flags = js.flags();
-      s.dof = js.dof();
-      for (int k = 0; k < kMaxJoints; ++k) {
-        s.q[k] = js.q()[k];
-        s.dq[k] = js.dq()[k];
-        s.ddq[k] = js.ddq()[k];
-        s.tau[k] = js.tau()[k];
-      }
+      StateSample s = detail::from_idl(js);
       s.t_recv_ns = t_recv;
       s.t_recv_mono_ns = mono;
       s.writer_sn = info.sample_identity.sequence_number().to64long();
@@ -392,13 +371,8 @@ Endpoint::Endpoint(const EndpointOptions& options, const SessionDigest& mine)
   shim_opt.interfaces = options.interfaces;
   m.shim = std::make_unique<netem::Shim>(shim_opt);
 
-  dds::DomainParticipantQos pq = dds::PARTICIPANT_QOS_DEFAULT;
-  pq.name(std::string("teleop-") + to_string(options.side));
-  for (const std::string& peer : options.peers) {
-    eprosima::fastrtps::rtps::Locator_t loc;
-    eprosima::fastrtps::rtps::IPLocator::setIPv4(loc, peer);
-    pq.wire_protocol().builtin.initialPeersList.push_back(loc);
-  }
+  dds::DomainParticipantQos pq =
+      detail::participant_qos(std::string("teleop-") + to_string(options.side), options.peers);
   m.shim->attach(pq);  // UDPv4 only, through the shim; no shared memory
   apply_security(options.security, to_string(options.side), pq);
   m.participant =
@@ -428,49 +402,16 @@ Endpoint::Endpoint(const EndpointOptions& options, const SessionDigest& mine)
   dds::Subscriber* sub =
       require(m.participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT), "create_subscriber");
 
-  // State: BEST_EFFORT, KEEP_LAST 1, data sharing off (it would bypass the shim).
-  dds::DataWriterQos wq = dds::DATAWRITER_QOS_DEFAULT;
-  wq.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
-  wq.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-  wq.history().depth = 1;
-  wq.data_sharing().off();
-  auto duration = [](double s) {
-    return eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(std::floor(s)),
-                                          static_cast<std::uint32_t>((s - std::floor(s)) * 1e9));
-  };
-  if (options.deadline_out_s > 0) {
-    wq.deadline().period = duration(options.deadline_out_s);
-    wq.liveliness().kind = dds::AUTOMATIC_LIVELINESS_QOS;
-    wq.liveliness().lease_duration = duration(options.deadline_out_s);
-    wq.liveliness().announcement_period = duration(options.deadline_out_s / 4);
-  }
-  dds::DataReaderQos rq = dds::DATAREADER_QOS_DEFAULT;
-  rq.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
-  rq.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-  rq.history().depth = 1;
-  rq.data_sharing().off();
-  if (options.deadline_in_s > 0) {
-    rq.deadline().period = duration(options.deadline_in_s);
-    rq.liveliness().kind = dds::AUTOMATIC_LIVELINESS_QOS;
-    rq.liveliness().lease_duration = duration(options.deadline_in_s);
-  }
+  // State: BEST_EFFORT, KEEP_LAST 1, deadline and liveliness when the watchdog is on.
+  const dds::DataWriterQos wq = detail::state_writer_qos(options.deadline_out_s);
+  const dds::DataReaderQos rq = detail::state_reader_qos(options.deadline_in_s);
   m.state_writer =
       require(pub->create_datawriter(own, wq, &m.writer_listener), "create_datawriter (state)");
   m.state_reader = require(sub->create_datareader(remote, rq, &m), "create_datareader (state)");
 
-  // Session: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1, so a late joiner still gets the digest.
-  dds::DataWriterQos sw = dds::DATAWRITER_QOS_DEFAULT;
-  sw.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
-  sw.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
-  sw.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-  sw.history().depth = 1;
-  sw.data_sharing().off();
-  dds::DataReaderQos sr = dds::DATAREADER_QOS_DEFAULT;
-  sr.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
-  sr.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
-  sr.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-  sr.history().depth = 2;
-  sr.data_sharing().off();
+  // Session: RELIABLE, TRANSIENT_LOCAL, so a late joiner still gets the digest.
+  const dds::DataWriterQos sw = detail::session_writer_qos();
+  const dds::DataReaderQos sr = detail::session_reader_qos();
   m.session_writer = require(pub->create_datawriter(session, sw), "create_datawriter (session)");
   m.session_reader =
       require(sub->create_datareader(session, sr, &m), "create_datareader (session)");

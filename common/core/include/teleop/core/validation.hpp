@@ -55,4 +55,7 @@ class ConfigError : public std::runtime_error {
 /// Formats a double the way problem lines show it (shortest round-trip form).
 std::string format_double(double v);
 
+/// Whether `text` is a dotted-quad IPv4 address ("10.0.0.2"), as --peer and --interface take.
+bool is_ipv4_address(const std::string& text);
+
 }  // namespace teleop

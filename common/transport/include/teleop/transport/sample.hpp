@@ -29,6 +29,8 @@ struct StateSample {
 inline constexpr std::uint32_t kFlagSafeHold = 1;
 /// The sender's last sample: it is stopping (SIGINT, SIGTERM) and its writer goes next.
 inline constexpr std::uint32_t kFlagShuttingDown = 2;
+/// The sender is leaving a safe hold (its supervisor's resume phase).
+inline constexpr std::uint32_t kFlagResuming = 4;
 
 /// Why a received sample was rejected. The first two are decided by who wrote it, before any
 /// check that keeps state; the rest by check_sample().
