@@ -12,3 +12,7 @@ target_link_libraries(teleop-report PRIVATE teleop::report teleop::sim teleop::r
 
 add_executable(teleop-compare teleop_compare.cpp)
 target_link_libraries(teleop-compare PRIVATE teleop::core CLI11::CLI11 teleop::warnings)
+
+# The live page of a running session: a read-only DDS participant with an HTTP / WebSocket server.
+add_executable(teleop-monitor teleop_monitor.cpp)
+target_link_libraries(teleop-monitor PRIVATE teleop::monitor CLI11::CLI11 teleop::warnings)

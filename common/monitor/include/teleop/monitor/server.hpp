@@ -1,0 +1,51 @@
+// teleop-monitor's HTTP and WebSocket server (Boost.Beast): GET / is the page, GET /frame.json
+// the newest frame, /ws a WebSocket that streams one JSON frame per display tick. One thread
+// runs it (run()); the DDS listener threads only feed the SessionView.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "teleop/monitor/view.hpp"
+
+namespace teleop::monitor {
+
+struct ServerOptions {
+  std::string listen_host = "127.0.0.1";
+  std::uint16_t listen_port = 8080;  ///< 0: any free port (see Server::port())
+  double rate_hz = 50.0;             ///< display ticks (frames) per second
+  std::size_t client_queue = 8;      ///< frames waiting per client before the oldest is dropped
+  int max_clients = 64;              ///< more WebSocket clients are refused (503)
+  bool handle_signals = true;        ///< SIGINT / SIGTERM end run() (caught from construction on)
+};
+
+class Server {
+ public:
+  /// Binds the listening socket; throws std::runtime_error ("cannot listen on HOST:PORT: why").
+  /// `extras` is called on the network thread each tick for the DDS health.
+  Server(const ServerOptions& options, SessionView& view,
+         std::function<FrameExtras()> extras);
+  ~Server();
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  /// The bound port (the chosen one when listen_port was 0).
+  std::uint16_t port() const noexcept;
+  /// Serves until stop() or SIGINT / SIGTERM (options.handle_signals); returns the signal number
+  /// that stopped it (0: stop()).
+  int run();
+  /// Thread-safe: ends run() (closes the clients and the listener).
+  void stop();
+
+  struct Impl;
+
+ private:
+  std::shared_ptr<Impl> impl_;
+};
+
+/// The page (common/monitor/web/index.html, embedded at build time).
+const std::string& page_html();
+
+}  // namespace teleop::monitor

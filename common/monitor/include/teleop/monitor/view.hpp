@@ -1,0 +1,96 @@
+// What teleop-monitor knows about a running session, and the JSON frame it sends each display
+// tick: the newest sample of each side, the session digest, the delays of both directions from
+// the sides' own echo fields, rates and loss per direction, the safety modes and DDS health.
+// Fed by the DDS listener threads, read by the network thread; pure otherwise (no I/O, no clock:
+// the caller passes the times), so that tests can drive it sample by sample.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <deque>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "teleop/transport/clock_sync.hpp"
+#include "teleop/transport/endpoint.hpp"
+#include "teleop/transport/observer.hpp"
+#include "teleop/transport/sample.hpp"
+
+namespace teleop::monitor {
+
+using transport::Side;
+
+/// Settings of the view.
+struct ViewOptions {
+  /// A side with no sample for this long is shown as "no data" [s].
+  double silence_s = 0.5;
+  /// Rates and loss are averaged over this window [s].
+  double rate_window_s = 1.0;
+  /// The |e| tolerance drawn on the page (DESIGN.md section 4's settle_tol_rad default) [rad].
+  double settle_tol_rad = 0.02;
+  /// Used for t_s until a digest gives the period [ns].
+  std::int64_t default_period_ns = 1'000'000;
+};
+
+/// Outside facts for one frame (the network thread's, not the view's).
+struct FrameExtras {
+  std::array<transport::ObserverHealth, 2> health{};  ///< master, slave
+  int clients = 0;                                    ///< WebSocket clients connected
+  std::uint64_t dropped = 0;                          ///< frames dropped for slow clients so far
+};
+
+/// Thread-safe: on_state / on_session from the DDS threads, frame() from the network thread.
+class SessionView final : public transport::ObserverSink {
+ public:
+  explicit SessionView(const ViewOptions& options = {});
+
+  void on_state(Side side, const transport::StateSample& s,
+                const std::array<std::uint8_t, 12>& writer) override;
+  void on_session(const transport::SessionDigest& d) override;
+
+  /// One frame: a JSON object (see docs/monitor.md) of the newest state at `now_mono_ns`
+  /// (CLOCK_MONOTONIC) and `now_unix_ns`. Also advances the rate windows, so call it once per
+  /// display tick (frames are decimated to the tick rate: each carries the newest samples).
+  std::string frame(std::int64_t now_mono_ns, std::int64_t now_unix_ns, const FrameExtras& extras);
+
+  /// Samples refused so far (not finite, wrong DOF, absurd magnitude or time).
+  std::uint64_t rejected() const;
+
+ private:
+  struct SideData {
+    bool have = false;
+    transport::StateSample s;
+    std::array<std::uint8_t, 12> writer{};
+    std::uint64_t received = 0;  ///< samples taken from DDS and accepted
+    std::uint64_t fresh = 0;     ///< of those, how many brought a new echo (a new remote sample used)
+    std::int64_t last_echo_ns = 0;
+    std::optional<transport::SessionDigest> digest;
+  };
+  struct Tick {
+    std::int64_t mono_ns;
+    std::array<std::uint64_t, 2> received, fresh, seq;
+  };
+  SideData& data(Side side) { return side == Side::kMaster ? master_ : slave_; }
+
+  ViewOptions opt_;
+  mutable std::mutex mu_;
+  SideData master_, slave_;
+  // From the master's point of view: remote = slave, theta = slave clock - master clock.
+  transport::ClockSync sync_;
+  transport::ClockMode mode_ = transport::ClockMode::kAssumeSynchronized;
+  std::deque<Tick> ticks_;
+  // The slave's recent samples: its send time and the echo it carried (t_send, t1, t2), so that
+  // the master's echo of one of them (t3 = its t_send, t4) completes a round trip.
+  struct Echo {
+    std::int64_t t_send_ns, t1_ns, t2_ns;
+  };
+  std::deque<Echo> slave_echoes_;
+  std::int64_t last_master_echo_ns_ = 0;
+  std::uint64_t frames_ = 0, rejected_ = 0;
+};
+
+/// The safety mode a sample's flags say: "plain", "hold", "resuming" or "stopping".
+const char* mode_name(std::uint32_t flags) noexcept;
+
+}  // namespace teleop::monitor

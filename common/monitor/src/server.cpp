@@ -1,0 +1,329 @@
+// teleop-monitor's HTTP / WebSocket server (see server.hpp). Everything here runs on one thread,
+// the io_context's: no locks, the SessionView has its own.
+#include "teleop/monitor/server.hpp"
+
+#include <time.h>
+
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <chrono>
+#include <stdexcept>
+#include <vector>
+
+#include "teleop/core/time.hpp"
+#include "teleop/monitor/frame_queue.hpp"
+
+extern const char kTeleopMonitorPage[];
+extern const std::size_t kTeleopMonitorPageSize;
+
+namespace teleop::monitor {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+
+const std::string& page_html() {
+  static const std::string page(kTeleopMonitorPage, kTeleopMonitorPageSize);
+  return page;
+}
+
+namespace {
+
+class WsSession : public std::enable_shared_from_this<WsSession> {
+ public:
+  WsSession(tcp::socket&& socket, std::size_t queue) : ws_(std::move(socket)), queue_(queue) {}
+
+  template <class Request, class OnOpen>
+  void start(const Request& req, OnOpen on_open) {
+    websocket::stream_base::timeout t = websocket::stream_base::timeout::suggested(
+        beast::role_type::server);
+    t.handshake_timeout = std::chrono::seconds(2);
+    ws_.set_option(t);
+    ws_.read_message_max(4096);  // clients have nothing to say; whatever they send is ignored
+    ws_.async_accept(req, [self = shared_from_this(), on_open](beast::error_code ec) {
+      if (ec) return;
+      self->open_ = true;
+      on_open(self);
+      self->read();
+    });
+  }
+
+  /// Sends `f` now, or queues it behind the write in flight (dropping the oldest when full).
+  void push(const Frame& f) {
+    if (!open_) return;
+    if (writing_) {
+      queue_.push(f);
+      return;
+    }
+    write(f);
+  }
+
+  void close() {
+    if (!open_) return;
+    open_ = false;
+    if (writing_) {
+      beast::error_code ec;
+      beast::get_lowest_layer(ws_).socket().close(ec);  // a stuck client: no close handshake
+      return;
+    }
+    ws_.async_close(websocket::close_code::going_away,
+                    [self = shared_from_this()](beast::error_code) {});
+  }
+
+  bool is_open() const noexcept { return open_; }
+  std::uint64_t dropped() const noexcept { return queue_.dropped(); }
+
+ private:
+  void write(const Frame& f) {
+    writing_ = true;
+    in_flight_ = f;
+    ws_.text(true);
+    ws_.async_write(net::buffer(*in_flight_),
+                    [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                      self->writing_ = false;
+                      self->in_flight_.reset();
+                      if (ec) {
+                        self->open_ = false;
+                        return;
+                      }
+                      if (!self->open_) return;
+                      if (Frame next = self->queue_.pop()) self->write(next);
+                    });
+  }
+
+  void read() {
+    ws_.async_read(rbuf_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) {
+        self->open_ = false;
+        return;
+      }
+      self->rbuf_.consume(self->rbuf_.size());
+      self->read();
+    });
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  FrameQueue queue_;
+  Frame in_flight_;
+  beast::flat_buffer rbuf_;
+  bool open_ = false, writing_ = false;
+};
+
+}  // namespace
+
+struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
+  ServerOptions opt;
+  SessionView& view;
+  std::function<FrameExtras()> extras;
+  net::io_context ioc{1};
+  tcp::acceptor acceptor{ioc};
+  net::steady_timer tick{ioc};
+  net::signal_set signals{ioc};
+  std::chrono::steady_clock::time_point next_tick;
+  std::vector<std::weak_ptr<WsSession>> clients;
+  std::uint64_t dropped_gone = 0;  // frames dropped for clients that have left
+  Frame latest;
+  int stop_signal = 0;
+  bool stopping = false;
+
+  Impl(const ServerOptions& o, SessionView& v, std::function<FrameExtras()> e)
+      : opt(o), view(v), extras(std::move(e)) {}
+
+  int live_clients() {
+    int n = 0;
+    for (auto& w : clients) {
+      if (auto c = w.lock(); c && c->is_open()) ++n;
+    }
+    return n;
+  }
+
+  void accept() {
+    acceptor.async_accept(ioc, [self = shared_from_this()](
+                                                     beast::error_code ec, tcp::socket s) {
+      if (self->stopping) return;
+      if (!ec) self->serve_http(std::move(s));
+      self->accept();
+    });
+  }
+
+  // One HTTP connection: reads requests until it closes or upgrades to a WebSocket.
+  struct Http : std::enable_shared_from_this<Http> {
+    std::shared_ptr<Impl> server;
+    beast::tcp_stream stream;
+    beast::flat_buffer buffer;
+    std::unique_ptr<http::request_parser<http::string_body>> parser;
+    http::response<http::string_body> res;
+    Http(std::shared_ptr<Impl> s, tcp::socket&& sock) : server(std::move(s)), stream(std::move(sock)) {}
+
+    void read() {
+      parser = std::make_unique<http::request_parser<http::string_body>>();
+      parser->body_limit(4096);
+      parser->header_limit(8192);
+      stream.expires_after(std::chrono::seconds(10));
+      http::async_read(stream, buffer, *parser,
+                       [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                         if (ec) {
+                           beast::error_code ignored;
+                           self->stream.socket().shutdown(tcp::socket::shutdown_both, ignored);
+                           return;
+                         }
+                         self->on_request();
+                       });
+    }
+
+    void on_request() {
+      http::request<http::string_body> req = parser->release();
+      const std::string target(req.target());
+      if (websocket::is_upgrade(req) && target == "/ws") {
+        if (server->stopping || server->live_clients() >= server->opt.max_clients) {
+          respond(req, http::status::service_unavailable, "text/plain", "too many clients\n");
+          return;
+        }
+        stream.expires_never();
+        auto ws = std::make_shared<WsSession>(stream.release_socket(), server->opt.client_queue);
+        ws->start(req, [srv = server](const std::shared_ptr<WsSession>& c) {
+          srv->clients.push_back(c);
+          if (srv->latest) c->push(srv->latest);
+        });
+        return;
+      }
+      if (req.method() != http::verb::get && req.method() != http::verb::head) {
+        respond(req, http::status::method_not_allowed, "text/plain", "GET only\n");
+      } else if (target == "/" || target == "/index.html") {
+        respond(req, http::status::ok, "text/html; charset=utf-8", page_html());
+      } else if (target == "/frame.json") {
+        respond(req, http::status::ok, "application/json",
+                server->latest ? *server->latest : std::string("null"));
+      } else {
+        respond(req, http::status::not_found, "text/plain", "not found: / /frame.json /ws\n");
+      }
+    }
+
+    void respond(const http::request<http::string_body>& req, http::status status,
+                 const char* type, const std::string& body) {
+      res = http::response<http::string_body>(status, req.version());
+      res.set(http::field::server, "teleop-monitor");
+      res.set(http::field::content_type, type);
+      res.set(http::field::cache_control, "no-store");
+      res.keep_alive(req.keep_alive());
+      if (req.method() != http::verb::head) res.body() = body;
+      res.prepare_payload();
+      http::async_write(stream, res, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+        if (ec || !self->res.keep_alive() || self->server->stopping) {
+          beast::error_code ignored;
+          self->stream.socket().shutdown(tcp::socket::shutdown_both, ignored);
+          return;
+        }
+        self->read();
+      });
+    }
+  };
+
+  void serve_http(tcp::socket&& s) {
+    std::make_shared<Http>(shared_from_this(), std::move(s))->read();
+  }
+
+  void schedule() {
+    next_tick += std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(1.0 / opt.rate_hz));
+    const auto now = std::chrono::steady_clock::now();
+    if (next_tick < now) next_tick = now;  // after a stall: no burst of catch-up frames
+    tick.expires_at(next_tick);
+    tick.async_wait([self = shared_from_this()](beast::error_code ec) {
+      if (ec || self->stopping) return;
+      self->on_tick();
+      self->schedule();
+    });
+  }
+
+  void on_tick() {
+    FrameExtras ex = extras ? extras() : FrameExtras{};
+    std::vector<std::shared_ptr<WsSession>> live;
+    std::uint64_t dropped = dropped_gone;
+    std::vector<std::weak_ptr<WsSession>> kept;
+    for (auto& w : clients) {
+      auto c = w.lock();
+      if (!c) continue;
+      if (!c->is_open()) {
+        dropped_gone += c->dropped();
+        dropped += c->dropped();
+        continue;
+      }
+      dropped += c->dropped();
+      live.push_back(c);
+      kept.push_back(c);
+    }
+    clients.swap(kept);
+    ex.clients = static_cast<int>(live.size());
+    ex.dropped = dropped;
+    latest = std::make_shared<const std::string>(
+        view.frame(clock_ns(CLOCK_MONOTONIC), clock_ns(CLOCK_REALTIME), ex));
+    for (auto& c : live) c->push(latest);
+  }
+
+  void shutdown() {
+    if (stopping) return;
+    stopping = true;
+    beast::error_code ec;
+    acceptor.close(ec);
+    tick.cancel();
+    signals.cancel();
+    for (auto& w : clients) {
+      if (auto c = w.lock()) c->close();
+    }
+  }
+};
+
+Server::Server(const ServerOptions& options, SessionView& view, std::function<FrameExtras()> extras)
+    : impl_(std::make_shared<Impl>(options, view, std::move(extras))) {
+  Impl& m = *impl_;
+  const std::string where = options.listen_host + ":" + std::to_string(options.listen_port);
+  beast::error_code ec;
+  const net::ip::address addr = net::ip::make_address(options.listen_host, ec);
+  if (ec) throw std::runtime_error("cannot listen on " + where + ": not an IP address");
+  const tcp::endpoint ep(addr, options.listen_port);
+  m.acceptor.open(ep.protocol(), ec);
+  if (!ec) m.acceptor.set_option(net::socket_base::reuse_address(true), ec);
+  if (!ec) m.acceptor.bind(ep, ec);
+  if (!ec) m.acceptor.listen(net::socket_base::max_listen_connections, ec);
+  if (ec) throw std::runtime_error("cannot listen on " + where + ": " + ec.message());
+  if (options.handle_signals) {
+    m.signals.add(SIGINT);
+    m.signals.add(SIGTERM);
+  }
+}
+
+Server::~Server() = default;
+
+std::uint16_t Server::port() const noexcept {
+  beast::error_code ec;
+  return impl_->acceptor.local_endpoint(ec).port();
+}
+
+int Server::run() {
+  Impl& m = *impl_;
+  if (m.opt.handle_signals) {
+    m.signals.async_wait([self = impl_](beast::error_code ec, int sig) {
+      if (ec) return;
+      self->stop_signal = sig;
+      self->shutdown();
+    });
+  }
+  m.accept();
+  m.next_tick = std::chrono::steady_clock::now();
+  m.schedule();
+  m.ioc.run();
+  return m.stop_signal;
+}
+
+void Server::stop() {
+  net::post(impl_->ioc, [self = impl_] { self->shutdown(); });
+}
+
+}  // namespace teleop::monitor

@@ -1,0 +1,229 @@
+// The monitor's session view and its JSON frame (see view.hpp, docs/monitor.md).
+#include "teleop/monitor/view.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "teleop/core/json_writer.hpp"
+
+namespace teleop::monitor {
+
+namespace {
+
+transport::ClockSyncOptions estimating() {
+  transport::ClockSyncOptions o;
+  o.mode = transport::ClockMode::kEstimate;
+  return o;
+}
+
+std::string array(const std::array<double, transport::kMaxJoints>& v, std::uint32_t n) {
+  std::string out = "[";
+  for (std::uint32_t j = 0; j < n; ++j) out += (j ? "," : "") + json::number(v[j]);
+  return out + "]";
+}
+
+// Text off the wire, as JSON: printable ASCII only.
+std::string wire_text(const std::string& s) {
+  std::string kept;
+  for (char c : s) {
+    if (c >= 0x20 && c < 0x7f) kept += c;
+  }
+  return json::quoted(kept);
+}
+
+}  // namespace
+
+const char* mode_name(std::uint32_t flags) noexcept {
+  if (flags & transport::kFlagShuttingDown) return "stopping";
+  if (flags & transport::kFlagSafeHold) return "hold";
+  if (flags & transport::kFlagResuming) return "resuming";
+  return "plain";
+}
+
+SessionView::SessionView(const ViewOptions& options) : opt_(options), sync_(estimating()) {}
+
+void SessionView::on_state(Side side, const transport::StateSample& s,
+                           const std::array<std::uint8_t, 12>& writer) {
+  std::lock_guard<std::mutex> lock(mu_);
+  SideData& d = data(side);
+  // The sides' own plausibility checks (finite, DOF, magnitude, time); no seq or writer checks:
+  // a restarted side is a new writer, and the view shows whoever writes the topic.
+  transport::SampleLimits limits;
+  limits.dof = d.digest ? d.digest->dof : s.dof;
+  if (limits.dof < 1 || limits.dof > transport::kMaxJoints ||
+      transport::check_sample(s, limits, false, 0, 0) != transport::Reject::kNone) {
+    ++rejected_;
+    return;
+  }
+  ++d.received;
+  if (s.echo_t_send_ns != 0 && s.echo_t_send_ns != d.last_echo_ns) {
+    ++d.fresh;
+    d.last_echo_ns = s.echo_t_send_ns;
+  }
+  d.have = true;
+  d.s = s;
+  d.writer = writer;
+  // The clock offset as the master estimates it (DESIGN.md section 8), from the echoes only: the
+  // master's echo of slave sample X gives t3 = X's send time and t4; X's own echo gives t1, t2.
+  if (side == Side::kSlave) {
+    if (s.echo_t_send_ns != 0 &&
+        (slave_echoes_.empty() || s.t_send_ns > slave_echoes_.back().t_send_ns)) {
+      slave_echoes_.push_back(Echo{s.t_send_ns, s.echo_t_send_ns, s.echo_t_recv_ns});
+    }
+    while (slave_echoes_.size() > 8192 ||
+           (!slave_echoes_.empty() && s.t_send_ns - slave_echoes_.front().t_send_ns > 5'000'000'000)) {
+      slave_echoes_.pop_front();
+    }
+  } else if (s.echo_t_send_ns != 0 && s.echo_t_send_ns != last_master_echo_ns_) {
+    last_master_echo_ns_ = s.echo_t_send_ns;
+    const auto it = std::lower_bound(
+        slave_echoes_.begin(), slave_echoes_.end(), s.echo_t_send_ns,
+        [](const Echo& e, std::int64_t t) { return e.t_send_ns < t; });
+    if (it != slave_echoes_.end() && it->t_send_ns == s.echo_t_send_ns) {
+      sync_.on_sample(it->t1_ns, it->t2_ns, s.echo_t_send_ns, s.echo_t_recv_ns);
+    }
+  }
+}
+
+void SessionView::on_session(const transport::SessionDigest& d) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (d.side == "master") {
+    master_.digest = d;
+  } else if (d.side == "slave") {
+    slave_.digest = d;
+  } else {
+    return;
+  }
+  if (const auto m = transport::clock_mode_from_string(d.clock_mode)) mode_ = *m;
+}
+
+std::uint64_t SessionView::rejected() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return rejected_;
+}
+
+std::string SessionView::frame(std::int64_t now_mono_ns, std::int64_t now_unix_ns,
+                               const FrameExtras& extras) {
+  std::lock_guard<std::mutex> lock(mu_);
+  ++frames_;
+  ticks_.push_back(Tick{now_mono_ns,
+                        {master_.received, slave_.received},
+                        {master_.fresh, slave_.fresh},
+                        {master_.s.seq, slave_.s.seq}});
+  const auto window_ns = static_cast<std::int64_t>(opt_.rate_window_s * 1e9);
+  while (ticks_.size() > 2 && now_mono_ns - ticks_[1].mono_ns >= window_ns) ticks_.pop_front();
+  const Tick& first = ticks_.front();
+  const Tick& last = ticks_.back();
+  const double span_s = 1e-9 * static_cast<double>(last.mono_ns - first.mono_ns);
+
+  const transport::SessionDigest* digest =
+      master_.digest ? &*master_.digest : (slave_.digest ? &*slave_.digest : nullptr);
+  const std::int64_t period_ns = digest && digest->period_ns > 0
+                                     ? static_cast<std::int64_t>(digest->period_ns)
+                                     : opt_.default_period_ns;
+  const auto alive = [&](const SideData& d) {
+    return d.have && 1e-9 * static_cast<double>(now_mono_ns - d.s.t_recv_mono_ns) <= opt_.silence_s;
+  };
+  const auto t_of = [&](const SideData& d) {
+    return 1e-9 * static_cast<double>(d.s.seq) * static_cast<double>(period_ns);
+  };
+
+  json::Object f;
+  f.str("type", "frame").uinteger("n", frames_).integer("unix_ms", now_unix_ns / 1'000'000);
+  if (master_.have || slave_.have) {
+    f.num("t_s", std::max(master_.have ? t_of(master_) : 0.0, slave_.have ? t_of(slave_) : 0.0));
+  } else {
+    f.raw("t_s", "null");
+  }
+  if (digest) {
+    json::Object sess;
+    std::string sides = "[";
+    if (master_.digest) sides += "\"master\"";
+    if (slave_.digest) sides += std::string(master_.digest ? "," : "") + "\"slave\"";
+    sess.raw("scenario", wire_text(digest->scenario_name))
+        .raw("controller", wire_text(digest->controller))
+        .raw("clock_mode", wire_text(digest->clock_mode.empty() ? "unknown" : digest->clock_mode))
+        .uinteger("dof", digest->dof)
+        .num("period_ms", 1e-6 * static_cast<double>(period_ns))
+        .raw("version", wire_text(digest->software_version))
+        .raw("sides", sides + "]");
+    f.object("session", sess);
+  } else {
+    f.raw("session", "null");
+  }
+  f.num("settle_tol_rad", opt_.settle_tol_rad);
+
+  for (int k = 0; k < 2; ++k) {
+    const SideData& d = k == 0 ? master_ : slave_;
+    json::Object o;
+    o.boolean("data", alive(d));
+    if (d.have) {
+      o.uinteger("seq", d.s.seq)
+          .num("t_s", t_of(d))
+          .str("mode", mode_name(d.s.flags))
+          .uinteger("dof", d.s.dof)
+          .raw("q", array(d.s.q, d.s.dof))
+          .raw("dq", array(d.s.dq, d.s.dof))
+          .raw("tau", array(d.s.tau, d.s.dof))
+          .num("age_ms", 1e-6 * static_cast<double>(now_mono_ns - d.s.t_recv_mono_ns));
+    } else {
+      for (const char* key : {"seq", "t_s", "mode", "q", "dq", "tau", "age_ms"}) o.raw(key, "null");
+    }
+    o.num("rate_hz", span_s > 0 ? static_cast<double>(last.received[k] - first.received[k]) / span_s
+                                : NAN)
+        .integer("writers", extras.health[k].writers)
+        .uinteger("liveliness_lost", extras.health[k].liveliness_lost);
+    f.object(k == 0 ? "master" : "slave", o);
+  }
+
+  // |e| here: q_m - q_s of the newest samples (both on the session clock), not the controllers'
+  // errors against delayed data.
+  if (master_.have && slave_.have && master_.s.dof == slave_.s.dof) {
+    std::array<double, transport::kMaxJoints> e{};
+    for (std::uint32_t j = 0; j < master_.s.dof; ++j) e[j] = master_.s.q[j] - slave_.s.q[j];
+    f.raw("e_rad", array(e, master_.s.dof));
+  } else {
+    f.raw("e_rad", "null");
+  }
+
+  // Delays from the sides' echo fields: the slave's echo is the forward one (master -> slave),
+  // the master's the backward one; theta (slave clock - master clock) applies in estimate mode.
+  const transport::ClockSyncEstimate est = sync_.estimate();
+  const std::int64_t theta =
+      mode_ == transport::ClockMode::kEstimate && est.valid ? est.measured_offset_ns : 0;
+  const auto delay_ms = [&](const SideData& receiver, std::int64_t sign) {
+    if (!alive(receiver) || receiver.s.echo_t_send_ns == 0 || receiver.s.echo_t_recv_ns == 0) {
+      return static_cast<double>(NAN);
+    }
+    return 1e-6 * static_cast<double>(receiver.s.echo_t_recv_ns - receiver.s.echo_t_send_ns -
+                                      sign * theta);
+  };
+  f.num("dT_fwd_ms", delay_ms(slave_, 1)).num("dT_bwd_ms", delay_ms(master_, -1));
+
+  // Per direction: the sender's steps over the window and how many of its samples the receiver
+  // used (a new echo); loss = 1 - used / sent.
+  for (int k = 0; k < 2; ++k) {
+    const int sender = k, receiver = 1 - k;
+    const double sent =
+        static_cast<double>(last.seq[sender]) - static_cast<double>(first.seq[sender]);
+    const double used = static_cast<double>(last.fresh[receiver] - first.fresh[receiver]);
+    const bool known = span_s > 0 && sent > 0;
+    json::Object dir;
+    dir.num("rate_hz", known ? used / span_s : NAN)
+        .num("loss", known ? std::max(0.0, 1.0 - used / sent) : NAN);
+    f.object(k == 0 ? "fwd" : "bwd", dir);
+  }
+  json::Object clock;
+  clock.str("mode", transport::to_string(mode_))
+      .boolean("valid", est.valid)
+      .num("offset_ms", 1e-6 * static_cast<double>(est.measured_offset_ns))
+      .num("bound_ms", 1e-6 * static_cast<double>(est.asymmetry_bound_ns));
+  f.object("clock", clock);
+  json::Object mon;
+  mon.integer("clients", extras.clients).uinteger("dropped", extras.dropped).uinteger("rejected",
+                                                                                    rejected_);
+  f.object("monitor", mon);
+  return f.text();
+}
+
+}  // namespace teleop::monitor
