@@ -68,3 +68,23 @@ target_compile_definitions(test_hostile PRIVATE
 add_dependencies(test_hostile teleop-master teleop-slave teleop-intruder)
 gtest_discover_tests(test_hostile DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS system TIMEOUT 200 RUN_SERIAL TRUE)
+
+# teleop-monitor (issue 12): a test client of its HTTP / WebSocket server, and the runs that use
+# it. monitor_live: the monitor started before a real Case 1 pair on loopback; "no data", then
+# five reading clients and one that stops reading (the five keep the frame rate, the monitor
+# drops for the stalled one), the frames' q_s against the slave's recording at the same step,
+# kill -9 of the master and its restart (the slave's hold and the rejoin seen through the
+# monitor), SIGTERM (exit 0). monitor_browser: headless Chromium loads the page during such a run,
+# its hook (#teleop-state, #teleop-history) against the recording, screenshots of the running
+# pair and of the hold (docs/img/ with MONITOR_SCREENSHOTS=DIR). About 35 s each.
+add_executable(teleop-ws-probe teleop_ws_probe.cpp)
+target_link_libraries(teleop-ws-probe PRIVATE teleop::core teleop::recording Boost::headers
+                                              Threads::Threads CLI11::CLI11 teleop::warnings)
+foreach(kind live browser)
+  add_test(NAME monitor_${kind}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/monitor_test.sh ${kind} ${PROJECT_BINARY_DIR}
+            ${CMAKE_CURRENT_BINARY_DIR}/monitor_${kind})
+  set_tests_properties(monitor_${kind} PROPERTIES
+    LABELS system TIMEOUT 150 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
+    REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>;$<TARGET_FILE:teleop-monitor>;$<TARGET_FILE:teleop-ws-probe>")
+endforeach()

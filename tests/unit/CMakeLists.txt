@@ -61,3 +61,6 @@ teleop_add_gtest(test_clock_sync LABEL unit
 teleop_add_gtest(test_runtime_no_alloc LABEL unit
   SOURCES runtime/test_control_tick_no_alloc.cpp
   LIBS teleop::runtime teleop::alloc_counter)
+teleop_add_gtest(test_monitor LABEL unit
+  SOURCES monitor/test_monitor.cpp
+  LIBS teleop::monitor)

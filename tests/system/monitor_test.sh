@@ -1,0 +1,185 @@
+#!/usr/bin/env bash
+# CTest monitor_live and monitor_browser (issue 12): teleop-monitor on a real Case 1 pair
+# (master and slave as two processes on loopback through the netem shim, paper jitter).
+#
+#   tests/system/monitor_test.sh live|browser BUILD_DIR OUT_DIR
+#
+# Both: the monitor starts first (no pair yet: its frames say "no data"), then the pair; the
+# monitor must see both sides running; kill -9 of the master at about t = 8 s: the monitor shows
+# the master silent and the slave in its safe hold; the master is restarted (it rejoins the
+# slave's session) and the monitor shows both running again; at the end SIGTERM stops the monitor
+# (exit 0) and every point read from it is checked against the slave's recording: the q_s it
+# showed for step k within 0.05 rad of the recorded q_s at step k.
+# live: 5 WebSocket clients that read and 1 that stops reading, for 6 s: each reading client
+#   keeps >= 80 % of the frame rate, and the monitor dropped frames for the stalled one.
+# browser: headless Chromium (Debian's chromium) loads the page, while the pair runs and during
+#   the hold; what the page shows (its #teleop-state and #teleop-history hook) is checked, and
+#   screenshots are written (into MONITOR_SCREENSHOTS=DIR too, e.g. docs/img). Skips (77) when
+#   chromium is not installed (deploy/bootstrap.sh installs it).
+# Exit 0 when every check holds, 1 otherwise, 2 on bad usage.
+set -euo pipefail
+kind=${1:?usage: monitor_test.sh live|browser BUILD_DIR OUT_DIR}
+build=$(cd "${2:?usage: monitor_test.sh live|browser BUILD_DIR OUT_DIR}" && pwd)
+out=${3:?usage: monitor_test.sh live|browser BUILD_DIR OUT_DIR}
+me=monitor_$kind
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+case $kind in live|browser) ;; *) echo "$me: expected live or browser, got '$kind'" >&2; exit 2 ;; esac
+chromium_bin=$(command -v chromium || command -v chromium-browser || true)
+if [ "$kind" = browser ] && [ -z "$chromium_bin" ]; then
+  echo "$me: skipped: chromium is not installed (deploy/bootstrap.sh installs Debian's chromium)"
+  exit 77
+fi
+probe=$build/tests/system/teleop-ws-probe
+monitor_bin=$build/common/tools/teleop-monitor
+
+rm -rf "$out"
+mkdir -p "$out/run"
+out=$(cd "$out" && pwd)
+source "$repo/deploy/lib/pair.sh"  # stops the sides on any exit; runs the pair_at_exit commands
+domain=$(pair_domain 150 199)
+duration=26
+
+fail=0
+check() {  # check DESCRIPTION COMMAND...
+  local what=$1
+  shift
+  if "$@"; then echo "$me: ok: $what"; else echo "$me: FAILED: $what" >&2; fail=1; fi
+}
+ge() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && a + 0 >= b + 0) }'; }
+
+# The monitor, before the pair. Port 0: the kernel picks one; the start-up line names it.
+"$monitor_bin" --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1 --listen 127.0.0.1:0 \
+  > "$out/monitor.log" 2>&1 &
+monitor_pid=$!
+stop_monitor() { kill -TERM "$monitor_pid" 2>/dev/null || true; wait "$monitor_pid" 2>/dev/null || true; }
+pair_at_exit stop_monitor
+port=
+for _ in $(seq 1 100); do  # its start-up line comes once the socket is bound
+  port=$(sed -n 's|^teleop-monitor: http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$out/monitor.log")
+  [ -n "$port" ] && break
+  kill -0 "$monitor_pid" 2>/dev/null || break
+  sleep 0.1
+done
+if [ -z "$port" ]; then
+  echo "$me: FAILED: the monitor did not start:" >&2
+  cat "$out/monitor.log" >&2
+  exit 1
+fi
+echo "$me: monitor on port $port (DDS domain $domain), started before the pair"
+check "no pair yet: the frame says no data for both sides" \
+  "$probe" wait --port "$port" --timeout 5 --expect master.data=false --expect slave.data=false \
+  --expect session=null > "$out/frame-nodata.json"
+check "GET / serves the page" bash -c "'$probe' get --port $port --path / | grep -q teleop-state"
+check "an unknown path is 404" bash -c "! '$probe' get --port $port --path /nothing >/dev/null"
+
+common=(--scenario "$repo/deploy/scenarios/case1_free_motion.pbtxt" --domain "$domain"
+        --peer 127.0.0.1 --interface 127.0.0.1 --duration "$duration" --wait-timeout 30)
+pair_start slave "$out/run/slave.log" "$build/slave/teleop-slave" "${common[@]}" --out "$out/run/slave"
+pair_start master "$out/run/master.log" "$build/master/teleop-master" "${common[@]}" --out "$out/run/master"
+check "the monitor sees both sides running (plain mode) and the session" \
+  "$probe" wait --port "$port" --timeout 40 --expect master.data=true --expect slave.data=true \
+  --expect slave.mode=plain --expect session.scenario=case1_free_motion \
+  --expect session.clock_mode=assume_synchronized > "$out/frame-running.json"
+
+frames_csv=()
+shoot() {  # shoot NAME: a screenshot and the DOM of the page as headless Chromium renders it
+  local name=$1
+  # A real-time budget for the page to connect and draw its plots (no virtual time: the frames
+  # come over a real WebSocket).
+  timeout 60 "$chromium_bin" --headless --no-sandbox --disable-gpu --hide-scrollbars \
+    --no-first-run --user-data-dir="$out/chromium-profile" --window-size=1280,900 \
+    --timeout=4000 --screenshot="$out/$name.png" "http://127.0.0.1:$port/" \
+    > "$out/chromium-$name.log" 2>&1 || true
+  timeout 60 "$chromium_bin" --headless --no-sandbox --disable-gpu --no-first-run \
+    --user-data-dir="$out/chromium-profile" --timeout=3000 --dump-dom \
+    "http://127.0.0.1:$port/" > "$out/$name.html" 2>> "$out/chromium-$name.log" || true
+  check "chromium: a screenshot of the page ($name.png)" test -s "$out/$name.png"
+  # The hook: the slave's points the page drew, "seq q0 q1" per line, as frames CSV.
+  sed -n '/<pre id="teleop-history"/,/<\/pre>/p' "$out/$name.html" |
+    sed -e 's/<[^>]*>//g' | awk 'NF >= 3 { printf "0,0,%s", $1; for (i = 2; i <= NF; ++i) printf ",%s", $i; print ",-,-" }' \
+    > "$out/$name-points.csv"
+  frames_csv+=("$out/$name-points.csv")
+}
+state() {  # state NAME ATTRIBUTE: a data attribute of #teleop-state in NAME.html
+  grep -o "id=\"teleop-state\"[^>]*" "$out/$1.html" | grep -o "data-$2=\"[^\"]*\"" | sed 's/.*="\(.*\)"/\1/'
+}
+
+if [ "$kind" = live ]; then
+  "$probe" watch --port "$port" --clients 5 --stalled 1 --seconds 6 \
+    --frames-out "$out/frames.csv" > "$out/watch.json" || true
+  cat "$out/watch.json"
+  rates=$(grep -o '"reads": true, "frames": [0-9]*, "rate_hz": [0-9.]*' "$out/watch.json" |
+    sed 's/.*"rate_hz": //')
+  n_readers=$(echo "$rates" | grep -c . || true)
+  check "five reading clients got frames" test "$n_readers" -eq 5
+  for r in $rates; do check "a reading client's frame rate $r Hz >= 40 (80 % of 50 Hz)" ge "$r" 40; done
+  dropped=$(sed -n 's/.*"monitor_dropped": \([0-9]*\).*/\1/p' "$out/watch.json")
+  check "the monitor dropped frames for the stalled client ($dropped), not for the others" ge "${dropped:-0}" 1
+  check "every client stayed connected and got well-formed frames" \
+    bash -c "! grep -q '\"ok\": false' '$out/watch.json'"
+  frames_csv+=("$out/frames.csv")
+else
+  shoot monitor-case1
+  check "the page shows both sides plain" test "$(state monitor-case1 mode-m) $(state monitor-case1 mode-s)" = "plain plain"
+  check "the page shows the scenario" test "$(state monitor-case1 scenario)" = case1_free_motion
+  check "the page got frames" ge "$(state monitor-case1 frames)" 10
+fi
+
+# kill -9 of the master at t >= 8 s (session time, from the monitor) and its restart.
+"$probe" wait --port "$port" --timeout 30 --expect master.data=true > /dev/null
+for _ in $(seq 1 300); do
+  t=$("$probe" get --port "$port" | sed -n 's/.*"t_s": \([0-9.]*\).*/\1/p')
+  ge "${t:-0}" 8 && break
+  sleep 0.05
+done
+kill -KILL "${PAIR_PID[master]}"
+wait "${PAIR_PID[master]}" 2>/dev/null || true
+PAIR_RC[master]=137
+echo "$me: master killed (SIGKILL) at t = $t s"
+check "the monitor shows the master silent and the slave holding" \
+  "$probe" wait --port "$port" --timeout 10 --expect master.data=false --expect slave.mode=hold \
+  > "$out/frame-hold.json"
+if [ "$kind" = browser ]; then
+  shoot monitor-hold
+  check "the page shows the hold and no data from the master" \
+    test "$(state monitor-hold mode-m) $(state monitor-hold mode-s)" = "no data hold"
+fi
+pair_start master "$out/run/master-restarted.log" "$build/master/teleop-master" "${common[@]}" \
+  --out "$out/run/master-restarted"
+check "the monitor shows the restarted master and the slave out of its hold" \
+  "$probe" wait --port "$port" --timeout 40 --expect master.data=true --expect slave.mode=plain \
+  > "$out/frame-rejoined.json"
+if [ "$kind" = live ]; then
+  "$probe" watch --port "$port" --clients 1 --seconds 3 --frames-out "$out/frames-after.csv" \
+    > "$out/watch-after.json" || true
+  frames_csv+=("$out/frames-after.csv")
+fi
+
+rc=0
+pair_wait --timeout 90 || rc=$?
+check "the slave ran to its end (exit ${PAIR_RC[slave]}) and the restarted master too (${PAIR_RC[master]})" \
+  test "$rc" -eq 0
+kill -TERM "$monitor_pid"
+mrc=0
+wait "$monitor_pid" || mrc=$?
+check "SIGTERM: the monitor exits 0 ($mrc)" test "$mrc" -eq 0
+check "the monitor said it stopped on SIGTERM" grep -q "stopped (SIGTERM)" "$out/monitor.log"
+
+# What the monitor (and the page) showed against the slave's own recording, step by step.
+cat "${frames_csv[@]}" > "$out/points.csv"
+if "$probe" compare --frames "$out/points.csv" --recording "$out/run/slave/recording.pb" \
+  --tol 0.05 > "$out/compare.json"; then cmp_ok=0; else cmp_ok=1; fi
+cat "$out/compare.json"
+points=$(sed -n 's/.*"points": \([0-9]*\).*/\1/p' "$out/compare.json")
+check "q_s shown vs recorded at the same step: within 0.05 rad at every one of $points points" \
+  test "$cmp_ok" -eq 0
+check "at least 100 points compared" ge "${points:-0}" 100
+
+if [ "$kind" = browser ] && [ -n "${MONITOR_SCREENSHOTS:-}" ]; then
+  mkdir -p "$MONITOR_SCREENSHOTS"
+  cp "$out/monitor-case1.png" "$out/monitor-hold.png" "$MONITOR_SCREENSHOTS/"
+  echo "$me: screenshots copied into $MONITOR_SCREENSHOTS"
+fi
+[ "$fail" -eq 0 ] && echo "$me: all checks passed"
+exit "$fail"

@@ -1,0 +1,318 @@
+// teleop-ws-probe: a test client of teleop-monitor (Boost.Beast), for the system tests.
+//   get     --port P [--path /frame.json]         prints the body (exit 1 unless HTTP 200)
+//   wait    --port P --expect KEY=VALUE ... [--timeout S]
+//           polls /frame.json every 50 ms until every KEY (dotted path, e.g. master.data,
+//           slave.mode) has VALUE; prints the frame; exit 1 on timeout
+//   watch   --port P --clients N --stalled K --seconds S [--frames-out CSV]
+//           N WebSocket clients that read (each sends some junk the monitor must ignore) and K
+//           that stop reading after their first frame, for S s; prints one JSON line: each
+//           reading client's frames and rate, the monitor's dropped count, whether the stalled
+//           ones were still connected. Client 0's frames go to CSV (n,t_s,slave_seq,q_s...,mode_m,mode_s)
+//   compare --frames CSV --recording SLAVE/recording.pb [--tol 0.05]
+//           each frame's q_s against the recording's q_s at the same step; prints a JSON line
+//           with the points compared and the largest difference; exit 1 if any exceeds tol
+#include <sys/socket.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "teleop/core/json.hpp"
+#include "teleop/recording/recording.hpp"
+
+namespace {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+using teleop::json::Json;
+
+struct Target {
+  std::string host = "127.0.0.1";
+  std::string port = "8080";
+};
+
+// One HTTP GET; the status code and body (status 0: could not connect).
+std::pair<int, std::string> get(const Target& t, const std::string& path) {
+  try {
+    net::io_context ioc;
+    tcp::resolver resolver(ioc);
+    beast::tcp_stream stream(ioc);
+    stream.expires_after(std::chrono::seconds(5));
+    stream.connect(resolver.resolve(t.host, t.port));
+    http::request<http::empty_body> req(http::verb::get, path, 11);
+    req.set(http::field::host, t.host);
+    http::write(stream, req);
+    beast::flat_buffer buf;
+    http::response<http::string_body> res;
+    http::read(stream, buf, res);
+    beast::error_code ec;
+    stream.socket().shutdown(tcp::socket::shutdown_both, ec);
+    return {static_cast<int>(res.result_int()), res.body()};
+  } catch (const std::exception&) {
+    return {0, ""};
+  }
+}
+
+// The value at a dotted path, as text: true/false, null, a number (%g) or a string.
+std::string at(const Json& j, const std::string& path) {
+  const Json* cur = &j;
+  std::stringstream ss(path);
+  std::string key;
+  while (std::getline(ss, key, '.')) {
+    if (cur->type != Json::Type::kObject || !cur->has(key)) return "<missing>";
+    cur = &(*cur)[key];
+  }
+  switch (cur->type) {
+    case Json::Type::kNull:
+      return "null";
+    case Json::Type::kBool:
+      return cur->b ? "true" : "false";
+    case Json::Type::kNumber: {
+      char b[64];
+      std::snprintf(b, sizeof b, "%g", cur->number);
+      return b;
+    }
+    case Json::Type::kString:
+      return cur->str;
+    default:
+      return "<composite>";
+  }
+}
+
+int cmd_wait(const Target& t, const std::vector<std::string>& expect, double timeout_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  std::string body, why = "no answer";
+  while (std::chrono::steady_clock::now() < end) {
+    const auto [code, b] = get(t, "/frame.json");
+    body = b;
+    if (code == 200 && b != "null") {
+      try {
+        const Json j = teleop::json::parse_json(b);
+        bool all = true;
+        for (const std::string& e : expect) {
+          const std::size_t eq = e.find('=');
+          const std::string got = at(j, e.substr(0, eq));
+          if (got != e.substr(eq + 1)) {
+            all = false;
+            why = e.substr(0, eq) + " is " + got;
+            break;
+          }
+        }
+        if (all) {
+          std::printf("%s\n", b.c_str());
+          return 0;
+        }
+      } catch (const std::exception& ex) {
+        why = ex.what();
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));  // polling period
+  }
+  std::fprintf(stderr, "teleop-ws-probe wait: timed out after %.0f s (%s); last frame: %s\n",
+               timeout_s, why.c_str(), body.c_str());
+  return 1;
+}
+
+struct ClientResult {
+  long frames = 0;
+  double first_s = 0, last_s = 0;  // since the start, of the first and last frame
+  bool ok = true;
+  std::string error;
+  std::string last_frame;
+};
+
+int cmd_watch(const Target& t, int clients, int stalled, double seconds,
+              const std::string& frames_out) {
+  std::atomic<bool> stop{false};
+  std::vector<ClientResult> results(static_cast<std::size_t>(clients + stalled));
+  std::vector<std::thread> threads;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto since = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  std::ofstream csv;
+  if (!frames_out.empty()) csv.open(frames_out);
+  for (int c = 0; c < clients + stalled; ++c) {
+    threads.emplace_back([&, c] {
+      ClientResult& r = results[static_cast<std::size_t>(c)];
+      const bool reads = c < clients;
+      try {
+        net::io_context ioc;
+        tcp::resolver resolver(ioc);
+        websocket::stream<tcp::socket> ws(ioc);
+        net::connect(ws.next_layer(), resolver.resolve(t.host, t.port));
+        if (!reads) {
+          // A small receive buffer, so that the stall reaches the monitor's queue quickly.
+          ws.next_layer().set_option(net::socket_base::receive_buffer_size(4096));
+        }
+        ws.handshake(t.host, "/ws");
+        ws.text(true);
+        ws.write(net::buffer(std::string("{\"junk\": [1,2,3], \"subscribe\": \"everything\"}")));
+        ws.write(net::buffer(std::string("not json at all \x01\x02")));
+        beast::flat_buffer buf;
+        while (!stop.load()) {
+          ws.read(buf);
+          const std::string text = beast::buffers_to_string(buf.data());
+          buf.consume(buf.size());
+          const double now = since();
+          if (r.frames == 0) r.first_s = now;
+          r.last_s = now;
+          ++r.frames;
+          r.last_frame = text;
+          if (!reads) {
+            // Stop reading: stay connected and silent until the end.
+            while (!stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+            break;
+          }
+          if (c == 0 && csv.is_open()) {
+            try {
+              const Json j = teleop::json::parse_json(text);
+              const Json& s = j["slave"];
+              if (s["data"].b && s["q"].type == Json::Type::kArray) {
+                csv << j["n"].num() << "," << s["t_s"].num() << ","
+                    << static_cast<long long>(s["seq"].num());
+                for (double q : s["q"].numbers()) csv << "," << q;
+                csv << "," << at(j, "master.mode") << "," << at(j, "slave.mode") << "\n";
+              }
+            } catch (const std::exception&) {
+              r.ok = false;
+              r.error = "frame not JSON";
+            }
+          }
+        }
+        beast::error_code ec;
+        ws.next_layer().close(ec);
+      } catch (const std::exception& e) {
+        r.ok = false;
+        r.error = e.what();
+      }
+    });
+  }
+  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));  // the watch window
+  // The stalled clients' view from the monitor, before anyone leaves.
+  const auto [code, frame] = get(t, "/frame.json");
+  stop.store(true);
+  // Reading clients return with their next frame; stalled ones poll `stop`.
+  for (auto& th : threads) th.join();
+  std::string dropped = "null", monitor_clients = "null";
+  if (code == 200) {
+    const Json j = teleop::json::parse_json(frame);
+    dropped = at(j, "monitor.dropped");
+    monitor_clients = at(j, "monitor.clients");
+  }
+  std::printf("{\"clients\": [");
+  bool all_ok = true;
+  for (int c = 0; c < clients + stalled; ++c) {
+    const ClientResult& r = results[static_cast<std::size_t>(c)];
+    const double span = r.last_s - r.first_s;
+    const double rate = r.frames > 1 && span > 0 ? static_cast<double>(r.frames - 1) / span : 0.0;
+    std::printf("%s{\"reads\": %s, \"frames\": %ld, \"rate_hz\": %.2f, \"ok\": %s%s%s%s}",
+                c ? ", " : "", c < clients ? "true" : "false", r.frames, rate,
+                r.ok ? "true" : "false", r.error.empty() ? "" : ", \"error\": \"",
+                r.error.c_str(), r.error.empty() ? "" : "\"");
+    all_ok = all_ok && r.ok;
+  }
+  std::printf("], \"monitor_clients\": %s, \"monitor_dropped\": %s}\n", monitor_clients.c_str(),
+              dropped.c_str());
+  return all_ok ? 0 : 1;
+}
+
+int cmd_compare(const std::string& frames, const std::string& recording, double tol) {
+  const teleop::recording::Contents c = teleop::recording::read(recording);
+  const double h = c.header.step_s;
+  std::map<long long, const teleop::recording::StepRecord*> by_step;
+  for (const auto& s : c.steps) by_step[std::llround(s.t / h)] = &s;
+  std::ifstream in(frames);
+  std::string line;
+  long compared = 0, missing = 0, over = 0;
+  double worst = 0.0, worst_t = 0.0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) f.push_back(cell);
+    if (f.size() < 4) continue;
+    const long long seq = std::stoll(f[2]);
+    const auto it = by_step.find(seq);
+    if (it == by_step.end()) {
+      ++missing;
+      continue;
+    }
+    const auto& qs = it->second->qs;
+    const std::size_t dof = std::min(qs.size(), f.size() - 5);
+    for (std::size_t j = 0; j < dof; ++j) {
+      const double d = std::abs(std::stod(f[3 + j]) - qs[j]);
+      if (d > worst) {
+        worst = d;
+        worst_t = it->second->t;
+      }
+      if (d > tol) ++over;
+    }
+    ++compared;
+  }
+  std::printf(
+      "{\"points\": %ld, \"not_in_recording\": %ld, \"tol_rad\": %g, \"max_abs_diff_rad\": %.3g, "
+      "\"at_t_s\": %.3f, \"over_tol\": %ld}\n",
+      compared, missing, tol, worst, worst_t, over);
+  return compared > 0 && over == 0 ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"teleop-ws-probe: a test client of teleop-monitor"};
+  app.require_subcommand(1);
+  Target t;
+  std::string path = "/frame.json", frames_out, frames, recording;
+  std::vector<std::string> expect;
+  double timeout_s = 20, seconds = 5, tol = 0.05;
+  int clients = 1, stalled = 0;
+  auto* g = app.add_subcommand("get", "one HTTP GET");
+  auto* w = app.add_subcommand("wait", "poll /frame.json until KEY=VALUE holds");
+  auto* wa = app.add_subcommand("watch", "WebSocket clients, some of them stalled");
+  auto* cmp = app.add_subcommand("compare", "frames against the slave's recording");
+  for (auto* s : {g, w, wa}) {
+    s->add_option("--host", t.host, "monitor address");
+    s->add_option("--port", t.port, "monitor port")->required();
+  }
+  g->add_option("--path", path, "path");
+  w->add_option("--expect", expect, "KEY=VALUE (dotted key)")->required();
+  w->add_option("--timeout", timeout_s, "seconds");
+  wa->add_option("--clients", clients, "reading clients");
+  wa->add_option("--stalled", stalled, "clients that stop reading");
+  wa->add_option("--seconds", seconds, "how long");
+  wa->add_option("--frames-out", frames_out, "client 0's frames as CSV");
+  cmp->add_option("--frames", frames, "CSV from watch")->required();
+  cmp->add_option("--recording", recording, "the slave's recording.pb")->required();
+  cmp->add_option("--tol", tol, "tolerance [rad]");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (*g) {
+    const auto [code, body] = get(t, path);
+    std::printf("%s", body.c_str());
+    return code == 200 ? 0 : 1;
+  }
+  if (*w) return cmd_wait(t, expect, timeout_s);
+  if (*wa) return cmd_watch(t, clients, stalled, seconds, frames_out);
+  return cmd_compare(frames, recording, tol);
+}

@@ -1,0 +1,268 @@
+// teleop-monitor's pieces without DDS or sockets: the JSON frame against the samples that made
+// it, decimation to the display tick, the delays and loss from the echo fields, the per-client
+// queue's dropping, and the page's test hook.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "teleop/core/json.hpp"
+#include "teleop/monitor/frame_queue.hpp"
+#include "teleop/monitor/server.hpp"
+#include "teleop/monitor/view.hpp"
+
+namespace {
+
+using teleop::json::Json;
+using teleop::monitor::Frame;
+using teleop::monitor::FrameExtras;
+using teleop::monitor::FrameQueue;
+using teleop::monitor::SessionView;
+using teleop::transport::Side;
+using teleop::transport::StateSample;
+
+constexpr std::int64_t kMs = 1'000'000;
+constexpr std::int64_t kUnix0 = 1'700'000'000'000'000'000;  // some CLOCK_REALTIME [ns]
+constexpr std::int64_t kMono0 = 5'000'000'000;
+
+// A side's sample at step k (1 ms steps): q = (0.001 k, -0.002 k), sent at k ms, received
+// `delay` later; its echo names the other side's step k - 1 as received at k - 1 + echo_delay.
+StateSample sample(std::uint64_t k, std::int64_t delay_ns, std::int64_t echo_delay_ns) {
+  StateSample s;
+  s.seq = k;
+  s.dof = 2;
+  s.q[0] = 0.001 * static_cast<double>(k);
+  s.q[1] = -0.002 * static_cast<double>(k);
+  s.t_send_ns = kUnix0 + static_cast<std::int64_t>(k) * kMs;
+  s.t_recv_ns = s.t_send_ns + delay_ns;
+  s.t_recv_mono_ns = kMono0 + static_cast<std::int64_t>(k) * kMs + delay_ns;
+  if (k > 0) {
+    s.echo_t_send_ns = kUnix0 + static_cast<std::int64_t>(k - 1) * kMs - echo_delay_ns;
+    s.echo_t_recv_ns = s.echo_t_send_ns + echo_delay_ns;
+  }
+  return s;
+}
+
+const std::array<std::uint8_t, 12> kWriter{1};
+
+teleop::transport::SessionDigest digest(const char* side) {
+  teleop::transport::SessionDigest d;
+  d.side = side;
+  d.dof = 2;
+  d.controller = "aftc";
+  d.scenario_name = "case1_free_motion";
+  d.clock_mode = "assume_synchronized";
+  d.period_ns = 1'000'000;
+  return d;
+}
+
+Json frame_at(SessionView& v, std::int64_t mono, FrameExtras ex = {}) {
+  return teleop::json::parse_json(v.frame(mono, kUnix0 + mono - kMono0, ex));
+}
+
+TEST(MonitorFrame, NoDataBeforeAnySample) {
+  SessionView v;
+  const Json f = frame_at(v, kMono0);
+  EXPECT_EQ(f["type"].str, "frame");
+  EXPECT_EQ(f["t_s"].type, Json::Type::kNull);
+  EXPECT_EQ(f["session"].type, Json::Type::kNull);
+  for (const char* side : {"master", "slave"}) {
+    EXPECT_FALSE(f[side]["data"].b) << side;
+    EXPECT_EQ(f[side]["q"].type, Json::Type::kNull) << side;
+  }
+  EXPECT_EQ(f["dT_fwd_ms"].type, Json::Type::kNull);
+}
+
+TEST(MonitorFrame, CarriesTheNewestSamplesAndTheSession) {
+  SessionView v;
+  v.on_session(digest("master"));
+  v.on_session(digest("slave"));
+  // Forward 40 ms (the slave's echo of master samples), backward 25 ms.
+  for (std::uint64_t k = 0; k <= 2000; ++k) {
+    v.on_state(Side::kMaster, sample(k, 0, 25 * kMs), kWriter);
+    v.on_state(Side::kSlave, sample(k, 0, 40 * kMs), kWriter);
+  }
+  const Json f = frame_at(v, kMono0 + 2000 * kMs + 10 * kMs);
+  EXPECT_NEAR(f["t_s"].num(), 2.0, 1e-9);
+  EXPECT_EQ(f["session"]["scenario"].str, "case1_free_motion");
+  EXPECT_EQ(f["session"]["controller"].str, "aftc");
+  EXPECT_EQ(f["session"]["clock_mode"].str, "assume_synchronized");
+  EXPECT_EQ(f["master"]["seq"].num(), 2000);
+  EXPECT_EQ(f["master"]["mode"].str, "plain");
+  EXPECT_TRUE(f["slave"]["data"].b);
+  const std::vector<double> qs = f["slave"]["q"].numbers();
+  ASSERT_EQ(qs.size(), 2u);
+  EXPECT_NEAR(qs[0], 2.0, 1e-9);
+  EXPECT_NEAR(qs[1], -4.0, 1e-9);
+  EXPECT_NEAR(f["slave"]["age_ms"].num(), 10.0, 1e-6);
+  EXPECT_NEAR(f["dT_fwd_ms"].num(), 40.0, 1e-6);
+  EXPECT_NEAR(f["dT_bwd_ms"].num(), 25.0, 1e-6);
+  EXPECT_NEAR(f["e_rad"][0].num(), 0.0, 1e-12);
+  EXPECT_NEAR(f["settle_tol_rad"].num(), 0.02, 1e-12);
+}
+
+TEST(MonitorFrame, EstimateModeTakesTheClockOffsetOut) {
+  // True time: the master's clock; the slave's runs theta = 300 ms ahead. Delays: 40 ms
+  // forward, 25 ms backward; each side echoes the newest sample it has received.
+  const std::int64_t theta = 300 * kMs, fwd = 40 * kMs, bwd = 25 * kMs;
+  SessionView v;
+  auto d = digest("master");
+  d.clock_mode = "estimate";
+  v.on_session(d);
+  for (std::int64_t k = 100; k <= 1100; ++k) {
+    StateSample m = sample(static_cast<std::uint64_t>(k), 0, 0);
+    StateSample s = sample(static_cast<std::uint64_t>(k), 0, 0);
+    s.t_send_ns = kUnix0 + k * kMs + theta;
+    s.t_recv_ns = s.t_send_ns;
+    s.echo_t_send_ns = kUnix0 + k * kMs - fwd;       // master clock
+    s.echo_t_recv_ns = kUnix0 + k * kMs + theta;     // slave clock
+    m.echo_t_send_ns = kUnix0 + k * kMs - bwd + theta;  // the slave sample of step k - 25
+    m.echo_t_recv_ns = kUnix0 + k * kMs;
+    v.on_state(Side::kSlave, s, kWriter);
+    v.on_state(Side::kMaster, m, kWriter);
+  }
+  const Json f = frame_at(v, kMono0 + 1100 * kMs);
+  EXPECT_EQ(f["clock"]["mode"].str, "estimate");
+  ASSERT_TRUE(f["clock"]["valid"].b);
+  // NTP: the offset is off by half the asymmetry, (40 - 25) / 2 ms; the round trip is exact.
+  EXPECT_NEAR(f["clock"]["offset_ms"].num(), 300.0 + 7.5, 1e-6);
+  EXPECT_NEAR(f["dT_fwd_ms"].num(), 32.5, 1e-6);
+  EXPECT_NEAR(f["dT_bwd_ms"].num(), 32.5, 1e-6);
+  EXPECT_NEAR(f["clock"]["bound_ms"].num(), 32.5, 1e-6);
+}
+
+TEST(MonitorFrame, AssumeSynchronizedShowsTheRawDelays) {
+  const std::int64_t theta = 300 * kMs;
+  SessionView v;
+  v.on_session(digest("master"));
+  StateSample s = sample(10, 0, 0);
+  s.echo_t_send_ns = kUnix0;
+  s.echo_t_recv_ns = kUnix0 + 40 * kMs + theta;
+  v.on_state(Side::kSlave, s, kWriter);
+  const Json f = frame_at(v, s.t_recv_mono_ns);
+  EXPECT_NEAR(f["dT_fwd_ms"].num(), 340.0, 1e-6);  // the offset is in it, as the sides see it
+}
+
+TEST(MonitorFrame, SafetyModesAndSilence) {
+  SessionView v;
+  StateSample m = sample(10, 0, kMs);
+  m.flags = teleop::transport::kFlagSafeHold;
+  v.on_state(Side::kMaster, m, kWriter);
+  StateSample s = sample(10, 0, kMs);
+  s.flags = teleop::transport::kFlagResuming;
+  v.on_state(Side::kSlave, s, kWriter);
+  Json f = frame_at(v, m.t_recv_mono_ns + 100 * kMs);
+  EXPECT_EQ(f["master"]["mode"].str, "hold");
+  EXPECT_EQ(f["slave"]["mode"].str, "resuming");
+  EXPECT_TRUE(f["master"]["data"].b);
+  // Past the silence (0.5 s): no data, the last values kept for the drawing.
+  f = frame_at(v, m.t_recv_mono_ns + 600 * kMs);
+  EXPECT_FALSE(f["master"]["data"].b);
+  EXPECT_FALSE(f["slave"]["data"].b);
+  EXPECT_EQ(f["master"]["seq"].num(), 10);
+  EXPECT_EQ(f["dT_fwd_ms"].type, Json::Type::kNull);
+  EXPECT_EQ(teleop::monitor::mode_name(teleop::transport::kFlagShuttingDown), std::string("stopping"));
+}
+
+TEST(MonitorFrame, RejectsImplausibleSamples) {
+  SessionView v;
+  StateSample bad = sample(5, 0, kMs);
+  bad.q[1] = NAN;
+  v.on_state(Side::kMaster, bad, kWriter);
+  StateSample wide = sample(5, 0, kMs);
+  wide.dof = 9;
+  v.on_state(Side::kMaster, wide, kWriter);
+  EXPECT_EQ(v.rejected(), 2u);
+  EXPECT_FALSE(frame_at(v, kMono0 + 6 * kMs)["master"]["data"].b);
+}
+
+TEST(MonitorFrame, ScenarioTextIsEscaped) {
+  SessionView v;
+  auto d = digest("slave");
+  d.scenario_name = "a\"b\\c\x01";
+  v.on_session(d);
+  const Json f = frame_at(v, kMono0);
+  EXPECT_EQ(f["session"]["scenario"].str, "a\"b\\c");
+}
+
+// 1 kHz samples, frames at 50 Hz: each frame carries the newest sample; rates and loss from the
+// window.
+TEST(MonitorDecimation, OneFramePerTickWithTheNewestSample) {
+  SessionView v;
+  int frames = 0;
+  std::uint64_t last_seq = 0;
+  for (std::uint64_t k = 0; k < 3000; ++k) {
+    // The slave uses every other master sample (a new echo every 2 ms): forward loss 0.5.
+    StateSample m = sample(k, 0, kMs), s = sample(k, 0, kMs);
+    s.echo_t_send_ns = kUnix0 + static_cast<std::int64_t>(k / 2 * 2) * kMs;
+    v.on_state(Side::kMaster, m, kWriter);
+    v.on_state(Side::kSlave, s, kWriter);
+    if (k % 20 == 19) {
+      const Json f = frame_at(v, kMono0 + static_cast<std::int64_t>(k) * kMs);
+      ++frames;
+      EXPECT_EQ(f["slave"]["seq"].num(), static_cast<double>(k));
+      EXPECT_GT(f["slave"]["seq"].num(), static_cast<double>(last_seq));
+      last_seq = k;
+      EXPECT_EQ(f["n"].num(), frames);
+      if (k > 1100) {
+        EXPECT_NEAR(f["master"]["rate_hz"].num(), 1000.0, 1.0);
+        EXPECT_NEAR(f["fwd"]["loss"].num(), 0.5, 0.01);
+        EXPECT_NEAR(f["bwd"]["loss"].num(), 0.0, 0.01);
+        EXPECT_NEAR(f["fwd"]["rate_hz"].num(), 500.0, 1.0);
+      }
+    }
+  }
+  EXPECT_EQ(frames, 150);
+}
+
+TEST(MonitorFrame, ExtrasAreShown) {
+  SessionView v;
+  FrameExtras ex;
+  ex.clients = 5;
+  ex.dropped = 42;
+  ex.health[0].writers = 1;
+  ex.health[1].liveliness_lost = 3;
+  const Json f = frame_at(v, kMono0, ex);
+  EXPECT_EQ(f["monitor"]["clients"].num(), 5);
+  EXPECT_EQ(f["monitor"]["dropped"].num(), 42);
+  EXPECT_EQ(f["master"]["writers"].num(), 1);
+  EXPECT_EQ(f["slave"]["liveliness_lost"].num(), 3);
+}
+
+Frame frame(int k) { return std::make_shared<const std::string>(std::to_string(k)); }
+
+TEST(FrameQueue, DropsTheOldestWhenFull) {
+  FrameQueue q(3);
+  for (int k = 0; k < 3; ++k) EXPECT_TRUE(q.push(frame(k)));
+  EXPECT_FALSE(q.push(frame(3)));
+  EXPECT_FALSE(q.push(frame(4)));
+  EXPECT_EQ(q.size(), 3u);
+  EXPECT_EQ(q.dropped(), 2u);
+  // The newest survive, in order.
+  EXPECT_EQ(*q.pop(), "2");
+  EXPECT_EQ(*q.pop(), "3");
+  EXPECT_EQ(*q.pop(), "4");
+  EXPECT_EQ(q.pop(), nullptr);
+}
+
+TEST(FrameQueue, AtLeastOneSlot) {
+  FrameQueue q(0);
+  EXPECT_EQ(q.capacity(), 1u);
+  q.push(frame(1));
+  q.push(frame(2));
+  EXPECT_EQ(*q.pop(), "2");
+  EXPECT_EQ(q.dropped(), 1u);
+}
+
+TEST(MonitorPage, IsSelfContainedAndHasTheHook) {
+  const std::string& p = teleop::monitor::page_html();
+  EXPECT_NE(p.find("<!DOCTYPE html>"), std::string::npos);
+  EXPECT_NE(p.find("id=\"teleop-state\""), std::string::npos);
+  EXPECT_NE(p.find("/ws"), std::string::npos);
+  // Nothing fetched from elsewhere.
+  for (const char* ext : {"http://", "https://", "src=\"//", "@import"}) {
+    EXPECT_EQ(p.find(ext), std::string::npos) << ext;
+  }
+}
+
+}  // namespace
