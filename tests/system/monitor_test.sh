@@ -41,10 +41,11 @@ domain=$(pair_domain 150 199)
 duration=26
 
 fail=0
+exec 3>&1  # the verdicts, also from checks whose output goes into a file
 check() {  # check DESCRIPTION COMMAND...
   local what=$1
   shift
-  if "$@"; then echo "$me: ok: $what"; else echo "$me: FAILED: $what" >&2; fail=1; fi
+  if "$@"; then echo "$me: ok: $what" >&3; else echo "$me: FAILED: $what" >&2; fail=1; fi
 }
 ge() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && a + 0 >= b + 0) }'; }
 
@@ -83,26 +84,36 @@ check "the monitor sees both sides running (plain mode) and the session" \
   --expect session.clock_mode=assume_synchronized > "$out/frame-running.json"
 
 frames_csv=()
-shoot() {  # shoot NAME: a screenshot and the DOM of the page as headless Chromium renders it
-  local name=$1
-  # A real-time budget for the page to connect and draw its plots (no virtual time: the frames
-  # come over a real WebSocket).
-  timeout 60 "$chromium_bin" --headless --no-sandbox --disable-gpu --hide-scrollbars \
-    --no-first-run --user-data-dir="$out/chromium-profile" --window-size=1280,900 \
-    --timeout=4000 --screenshot="$out/$name.png" "http://127.0.0.1:$port/" \
-    > "$out/chromium-$name.log" 2>&1 || true
-  timeout 60 "$chromium_bin" --headless --no-sandbox --disable-gpu --no-first-run \
-    --user-data-dir="$out/chromium-profile" --timeout=3000 --dump-dom \
-    "http://127.0.0.1:$port/" > "$out/$name.html" 2>> "$out/chromium-$name.log" || true
+devtools=
+if [ "$kind" = browser ]; then
+  # One headless Chromium for the run, on the page, driven through its DevTools port.
+  "$chromium_bin" --headless --no-sandbox --disable-gpu --hide-scrollbars --no-first-run \
+    --user-data-dir="$out/chromium-profile" --window-size=1280,900 \
+    --remote-debugging-address=127.0.0.1 --remote-debugging-port=0 \
+    "http://127.0.0.1:$port/" > "$out/chromium.log" 2>&1 &
+  chromium_pid=$!
+  stop_chromium() { kill -TERM "$chromium_pid" 2>/dev/null || true; wait "$chromium_pid" 2>/dev/null || true; }
+  pair_at_exit stop_chromium
+  for _ in $(seq 1 300); do  # its DevTools line comes once it listens
+    devtools=$(sed -n 's|^DevTools listening on ws://127.0.0.1:\([0-9]*\)/.*|\1|p' "$out/chromium.log")
+    [ -n "$devtools" ] && break
+    sleep 0.1
+  done
+  check "chromium started with a DevTools port ($devtools)" test -n "$devtools"
+fi
+ds="document.getElementById('teleop-state').dataset"
+shoot() {  # shoot NAME CONDITION: once the page shows CONDITION, its hook, state and a screenshot
+  local name=$1 cond=$2
+  check "chromium: the page shows $name ($cond)" \
+    "$probe" page --devtools "$devtools" --timeout 30 --wait-js "$cond" \
+    --js "JSON.stringify($ds)" --screenshot "$out/$name.png" > "$out/$name-state.json"
   check "chromium: a screenshot of the page ($name.png)" test -s "$out/$name.png"
   # The hook: the slave's points the page drew, "seq q0 q1" per line, as frames CSV.
-  sed -n '/<pre id="teleop-history"/,/<\/pre>/p' "$out/$name.html" |
-    sed -e 's/<[^>]*>//g' | awk 'NF >= 3 { printf "0,0,%s", $1; for (i = 2; i <= NF; ++i) printf ",%s", $i; print ",-,-" }' \
-    > "$out/$name-points.csv"
+  "$probe" page --devtools "$devtools" \
+    --js "document.getElementById('teleop-history').textContent.split('\\n').join('|')" |
+    tr '|' '\n' | awk 'NF >= 3 { printf "0,0,%s", $1; for (i = 2; i <= NF; ++i) printf ",%s", $i; print ",-,-" }' \
+    > "$out/$name-points.csv" || true
   frames_csv+=("$out/$name-points.csv")
-}
-state() {  # state NAME ATTRIBUTE: a data attribute of #teleop-state in NAME.html
-  grep -o "id=\"teleop-state\"[^>]*" "$out/$1.html" | grep -o "data-$2=\"[^\"]*\"" | sed 's/.*="\(.*\)"/\1/'
 }
 
 if [ "$kind" = live ]; then
@@ -120,10 +131,7 @@ if [ "$kind" = live ]; then
     bash -c "! grep -q '\"ok\": false' '$out/watch.json'"
   frames_csv+=("$out/frames.csv")
 else
-  shoot monitor-case1
-  check "the page shows both sides plain" test "$(state monitor-case1 mode-m) $(state monitor-case1 mode-s)" = "plain plain"
-  check "the page shows the scenario" test "$(state monitor-case1 scenario)" = case1_free_motion
-  check "the page got frames" ge "$(state monitor-case1 frames)" 10
+  shoot monitor-case1 "+$ds.frames > 300 && $ds.modeM == 'plain' && $ds.modeS == 'plain' && $ds.scenario == 'case1_free_motion'"
 fi
 
 # kill -9 of the master at t >= 8 s (session time, from the monitor) and its restart.
@@ -141,9 +149,9 @@ check "the monitor shows the master silent and the slave holding" \
   "$probe" wait --port "$port" --timeout 10 --expect master.data=false --expect slave.mode=hold \
   > "$out/frame-hold.json"
 if [ "$kind" = browser ]; then
-  shoot monitor-hold
-  check "the page shows the hold and no data from the master" \
-    test "$(state monitor-hold mode-m) $(state monitor-hold mode-s)" = "no data hold"
+  t_hold=$(sed -n 's/.*"t_s": \([0-9.]*\).*/\1/p' "$out/frame-hold.json" | head -n 1)
+  # Two seconds of the hold on the plots.
+  shoot monitor-hold "$ds.modeS == 'hold' && $ds.modeM == 'no data' && +$ds.tS > ${t_hold:-0} + 2"
 fi
 pair_start master "$out/run/master-restarted.log" "$build/master/teleop-master" "${common[@]}" \
   --out "$out/run/master-restarted"

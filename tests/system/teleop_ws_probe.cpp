@@ -8,6 +8,10 @@
 //           that stop reading after their first frame, for S s; prints one JSON line: each
 //           reading client's frames and rate, the monitor's dropped count, whether the stalled
 //           ones were still connected. Client 0's frames go to CSV (n,t_s,slave_seq,q_s...,mode_m,mode_s)
+//   page    --devtools PORT [--wait-js EXPR [--timeout S]] [--js EXPR] [--screenshot PNG]
+//           drives a headless Chromium started with --remote-debugging-port=PORT through the
+//           DevTools protocol: waits until EXPR (JavaScript, on the page) is true, prints the
+//           string value of --js, writes a screenshot of the page
 //   compare --frames CSV --recording SLAVE/recording.pb [--tol 0.05]
 //           each frame's q_s against the recording's q_s at the same step; prints a JSON line
 //           with the points compared and the largest difference; exit 1 if any exceeds tol
@@ -18,6 +22,7 @@
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
+#include <boost/beast/core/detail/base64.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 #include <chrono>
@@ -57,7 +62,7 @@ std::pair<int, std::string> get(const Target& t, const std::string& path) {
     stream.expires_after(std::chrono::seconds(5));
     stream.connect(resolver.resolve(t.host, t.port));
     http::request<http::empty_body> req(http::verb::get, path, 11);
-    req.set(http::field::host, t.host);
+    req.set(http::field::host, t.host + ":" + t.port);
     http::write(stream, req);
     beast::flat_buffer buf;
     http::response<http::string_body> res;
@@ -157,11 +162,14 @@ int cmd_watch(const Target& t, int clients, int stalled, double seconds,
         net::io_context ioc;
         tcp::resolver resolver(ioc);
         websocket::stream<tcp::socket> ws(ioc);
-        net::connect(ws.next_layer(), resolver.resolve(t.host, t.port));
         if (!reads) {
-          // A small receive buffer, so that the stall reaches the monitor's queue quickly.
+          // A small receive buffer (before connecting: it sets the window), so that the stall
+          // reaches the monitor's queue quickly.
+          ws.next_layer().open(tcp::v4());
           ws.next_layer().set_option(net::socket_base::receive_buffer_size(4096));
         }
+        // One endpoint, connected on this socket (a range connect would reopen it).
+        ws.next_layer().connect(resolver.resolve(t.host, t.port).begin()->endpoint());
         ws.handshake(t.host, "/ws");
         ws.text(true);
         ws.write(net::buffer(std::string("{\"junk\": [1,2,3], \"subscribe\": \"everything\"}")));
@@ -234,6 +242,107 @@ int cmd_watch(const Target& t, int clients, int stalled, double seconds,
   return all_ok ? 0 : 1;
 }
 
+// A DevTools session on the first page of a headless Chromium.
+class Page {
+ public:
+  explicit Page(const std::string& devtools_port) : ws_(ioc_) {
+    Target t;
+    t.port = devtools_port;
+    const auto [code, body] = get(t, "/json/list");
+    if (code != 200) throw std::runtime_error("no DevTools on port " + devtools_port);
+    const Json list = teleop::json::parse_json(body);
+    std::string url;
+    for (const Json& e : list.array) {
+      if (e.has("type") && e["type"].str == "page") {
+        url = e["webSocketDebuggerUrl"].str;
+        break;
+      }
+    }
+    if (url.empty()) throw std::runtime_error("DevTools: no page target");
+    const std::size_t path_at = url.find("/devtools/");
+    if (url.rfind("ws://", 0) != 0 || path_at == std::string::npos) {
+      throw std::runtime_error("DevTools: unexpected URL " + url);
+    }
+    tcp::resolver resolver(ioc_);
+    ws_.next_layer().connect(resolver.resolve("127.0.0.1", devtools_port).begin()->endpoint());
+    ws_.read_message_max(64 << 20);
+    ws_.handshake("127.0.0.1:" + devtools_port, url.substr(path_at));
+  }
+  // Sends one command and returns its result object (events in between are skipped).
+  Json call(const std::string& method, const std::string& params) {
+    const int id = ++id_;
+    ws_.text(true);
+    ws_.write(net::buffer("{\"id\":" + std::to_string(id) + ",\"method\":\"" + method +
+                          "\",\"params\":" + params + "}"));
+    for (;;) {
+      beast::flat_buffer buf;
+      ws_.read(buf);
+      const Json j = teleop::json::parse_json(beast::buffers_to_string(buf.data()));
+      if (j.has("id") && static_cast<int>(j["id"].num()) == id) {
+        if (j.has("error")) throw std::runtime_error("DevTools " + method + ": error");
+        return j["result"];
+      }
+    }
+  }
+  // The value of a JavaScript expression on the page, as text.
+  std::string eval(const std::string& expr) {
+    const Json r = call("Runtime.evaluate",
+                        "{\"expression\":" + quote(expr) + ",\"returnByValue\":true}");
+    const Json& v = r["result"];
+    if (v.has("value")) {
+      const Json& x = v["value"];
+      if (x.type == Json::Type::kString) return x.str;
+      if (x.type == Json::Type::kBool) return x.b ? "true" : "false";
+      if (x.type == Json::Type::kNumber) return std::to_string(x.number);
+    }
+    return "";
+  }
+  void screenshot(const std::string& path) {
+    const Json r = call("Page.captureScreenshot", "{\"format\":\"png\"}");
+    const std::string& b64 = r["data"].str;
+    std::string png(beast::detail::base64::decoded_size(b64.size()), '\0');
+    const auto n = beast::detail::base64::decode(&png[0], b64.data(), b64.size());
+    png.resize(n.first);
+    std::ofstream(path, std::ios::binary) << png;
+  }
+
+ private:
+  static std::string quote(const std::string& s) {
+    std::string o = "\"";
+    for (char c : s) {
+      if (c == '"' || c == '\\') o += '\\';
+      if (c == '\n') {
+        o += "\\n";
+        continue;
+      }
+      o += c;
+    }
+    return o + "\"";
+  }
+  net::io_context ioc_;
+  websocket::stream<tcp::socket> ws_;
+  int id_ = 0;
+};
+
+int cmd_page(const std::string& port, const std::string& wait_js, double timeout_s,
+             const std::string& js, const std::string& png) {
+  Page p(port);
+  if (!wait_js.empty()) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (p.eval("Boolean(" + wait_js + ")") != "true") {
+      if (std::chrono::steady_clock::now() > end) {
+        std::fprintf(stderr, "teleop-ws-probe page: '%s' not true within %.0f s\n",
+                     wait_js.c_str(), timeout_s);
+        return 1;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));  // polling period
+    }
+  }
+  if (!js.empty()) std::printf("%s\n", p.eval(js).c_str());
+  if (!png.empty()) p.screenshot(png);
+  return 0;
+}
+
 int cmd_compare(const std::string& frames, const std::string& recording, double tol) {
   const teleop::recording::Contents c = teleop::recording::read(recording);
   const double h = c.header.step_s;
@@ -248,8 +357,13 @@ int cmd_compare(const std::string& frames, const std::string& recording, double 
     std::stringstream ss(line);
     std::string cell;
     while (std::getline(ss, cell, ',')) f.push_back(cell);
-    if (f.size() < 4) continue;
-    const long long seq = std::stoll(f[2]);
+    if (f.size() < 6) continue;
+    long long seq = 0;
+    try {
+      seq = std::stoll(f[2]);
+    } catch (const std::exception&) {
+      continue;  // not a point
+    }
     const auto it = by_step.find(seq);
     if (it == by_step.end()) {
       ++missing;
@@ -288,6 +402,13 @@ int main(int argc, char** argv) {
   auto* w = app.add_subcommand("wait", "poll /frame.json until KEY=VALUE holds");
   auto* wa = app.add_subcommand("watch", "WebSocket clients, some of them stalled");
   auto* cmp = app.add_subcommand("compare", "frames against the slave's recording");
+  auto* pg = app.add_subcommand("page", "drive a headless Chromium (DevTools protocol)");
+  std::string devtools, wait_js, js, png;
+  pg->add_option("--devtools", devtools, "Chromium's --remote-debugging-port")->required();
+  pg->add_option("--wait-js", wait_js, "wait until this JavaScript expression is true");
+  pg->add_option("--timeout", timeout_s, "seconds");
+  pg->add_option("--js", js, "print this JavaScript expression's value");
+  pg->add_option("--screenshot", png, "write a PNG of the page");
   for (auto* s : {g, w, wa}) {
     s->add_option("--host", t.host, "monitor address");
     s->add_option("--port", t.port, "monitor port")->required();
@@ -314,5 +435,13 @@ int main(int argc, char** argv) {
   }
   if (*w) return cmd_wait(t, expect, timeout_s);
   if (*wa) return cmd_watch(t, clients, stalled, seconds, frames_out);
+  if (*pg) {
+    try {
+      return cmd_page(devtools, wait_js, timeout_s, js, png);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "teleop-ws-probe page: %s\n", e.what());
+      return 1;
+    }
+  }
   return cmd_compare(frames, recording, tol);
 }

@@ -37,7 +37,12 @@ namespace {
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(tcp::socket&& socket, std::size_t queue) : ws_(std::move(socket)), queue_(queue) {}
+  WsSession(tcp::socket&& socket, std::size_t queue) : ws_(std::move(socket)), queue_(queue) {
+    // A small kernel send buffer (Linux doubles it: about a second of frames), so a client that
+    // stops reading reaches its queue, and its drops, soon, and holds little memory.
+    beast::error_code ec;
+    beast::get_lowest_layer(ws_).socket().set_option(net::socket_base::send_buffer_size(32768), ec);
+  }
 
   template <class Request, class OnOpen>
   void start(const Request& req, OnOpen on_open) {

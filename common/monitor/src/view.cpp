@@ -191,8 +191,9 @@ std::string SessionView::frame(std::int64_t now_mono_ns, std::int64_t now_unix_n
   const transport::ClockSyncEstimate est = sync_.estimate();
   const std::int64_t theta =
       mode_ == transport::ClockMode::kEstimate && est.valid ? est.measured_offset_ns : 0;
+  // Both sides must be heard: a silent sender's last sample would keep its delay on show.
   const auto delay_ms = [&](const SideData& receiver, std::int64_t sign) {
-    if (!alive(receiver) || receiver.s.echo_t_send_ns == 0 || receiver.s.echo_t_recv_ns == 0) {
+    if (!alive(master_) || !alive(slave_) || receiver.s.echo_t_send_ns == 0 || receiver.s.echo_t_recv_ns == 0) {
       return static_cast<double>(NAN);
     }
     return 1e-6 * static_cast<double>(receiver.s.echo_t_recv_ns - receiver.s.echo_t_send_ns -

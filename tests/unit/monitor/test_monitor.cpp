@@ -139,6 +139,8 @@ TEST(MonitorFrame, AssumeSynchronizedShowsTheRawDelays) {
   s.echo_t_send_ns = kUnix0;
   s.echo_t_recv_ns = kUnix0 + 40 * kMs + theta;
   v.on_state(Side::kSlave, s, kWriter);
+  EXPECT_EQ(frame_at(v, s.t_recv_mono_ns)["dT_fwd_ms"].type, Json::Type::kNull);  // no master yet
+  v.on_state(Side::kMaster, sample(10, 0, 0), kWriter);
   const Json f = frame_at(v, s.t_recv_mono_ns);
   EXPECT_NEAR(f["dT_fwd_ms"].num(), 340.0, 1e-6);  // the offset is in it, as the sides see it
 }
