@@ -22,12 +22,15 @@ Creates (or completes) DDS-Security credentials for teleop in OUT_DIR:
                                       permissions CA (signs governance and permissions)
   master.pem, master.key              the master's identity (ECDSA prime256v1)
   slave.pem, slave.key                the slave's identity
+  monitor.pem, monitor.key            teleop-monitor's identity (subscribes only)
   governance.xml  -> governance.smime  authentication required, join access control,
                                        discovery/liveliness/RTPS and teleop_* data ENCRYPTed
   permissions.xml -> permissions.smime master: publish teleop_master_state, teleop_session,
                                        subscribe teleop_slave_state, teleop_session; slave the
-                                       reverse; default DENY
-  hosts/master/, hosts/slave/         exactly the six files each host needs (copy one of
+                                       reverse; monitor: subscribe all three, publish nothing;
+                                       default DENY
+  hosts/master/, hosts/slave/, hosts/monitor/
+                                      exactly the six files each host needs (copy one of
                                        these directories to the host; no CA key in them); their
                                        permissions.smime holds that identity's grant only
 
@@ -233,6 +236,10 @@ printf 'publish teleop_master_state teleop_session\nsubscribe teleop_slave_state
   >"$OUT/grants/master"
 printf 'publish teleop_slave_state teleop_session\nsubscribe teleop_master_state teleop_session\n' \
   >"$OUT/grants/slave"
+# teleop-monitor (docs/monitor.md): reads all three topics, may publish nothing.
+make_identity monitor
+printf 'publish\nsubscribe teleop_master_state teleop_slave_state teleop_session\n' \
+  >"$OUT/grants/monitor"
 for i in "${!EXTRA_NAMES[@]}"; do
   n=${EXTRA_NAMES[$i]}
   make_identity "$n"
@@ -297,9 +304,16 @@ topics_xml() {
   local t
   for t in "$@"; do printf '              <topic>%s</topic>\n' "$t"; done
 }
+# A <publish> rule for the topics given; none for none (a read-only identity).
+publish_xml() {
+  [[ $# -gt 0 ]] || return 0
+  printf '        <publish>\n          <topics>\n'
+  topics_xml "$@"
+  printf '          </topics>\n        </publish>\n'
+}
 grant_xml() {
   local n=$1 pub sub
-  read -r -a pub < <(sed -n 's/^publish //p' "$OUT/grants/$n")
+  read -r -a pub < <(sed -n 's/^publish //p' "$OUT/grants/$n") || pub=()  # none: read-only
   read -r -a sub < <(sed -n 's/^subscribe //p' "$OUT/grants/$n")
   cat <<EOF
     <grant name="${n}_grant">
@@ -312,11 +326,7 @@ grant_xml() {
         <domains>
           $DOMAINS_XML
         </domains>
-        <publish>
-          <topics>
-$(topics_xml "${pub[@]}")
-          </topics>
-        </publish>
+$(publish_xml "${pub[@]}")
         <subscribe>
           <topics>
 $(topics_xml "${sub[@]}")
