@@ -23,6 +23,7 @@ tests=(
   gnuplot-nox
   jq
   iproute2
+  chromium  # headless, for the monitor's page test (tests/system/monitor_test.sh browser)
 )
 # The docker-compose demo (docs/compose.md): an engine, compose, and debootstrap for the base
 # image where no registry is reachable (deploy/docker/engine.sh starts the engine). A machine that

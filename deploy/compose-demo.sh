@@ -4,6 +4,7 @@
 # teleop-report on their outputs and a one-line summary.
 #
 #   deploy/compose-demo.sh [--out DIR] [--fault F] [--secured] [--duration S] [--no-report]
+#                          [--monitor]
 #
 #   --out DIR      the run's directory, under the repository's out/ or anywhere (default
 #                  out/compose): DIR/run/{master,slave} (each side's files and log),
@@ -17,6 +18,8 @@
 #   --secured      DDS-Security: credentials from deploy/security/make-pki.sh in DIR/pki, each
 #                  container mounting only its own hosts/SIDE directory, read-only
 #   --duration S   both sides' --duration (default: the scenario's, 30 s)
+#   --monitor      also the `monitor` service (profile monitor, docs/monitor.md): the live page
+#                  at http://127.0.0.1:${TELEOP_MONITOR_PORT:-8080}/ while the pair runs
 #   --no-report    skip teleop-report (after a kill it reports what the killed side recorded)
 #   --no-rt        leave docker-compose.rt.yml out even where it would give SCHED_FIFO (to see
 #                  the sides without it)
@@ -52,8 +55,9 @@ while [ $# -gt 0 ]; do
     --secured) secured=1; shift ;;
     --duration) duration=${2:?--duration S}; shift 2 ;;
     --no-report) report=0; shift ;;
+    --monitor) export COMPOSE_PROFILES=monitor; shift ;;
     --no-rt) use_rt=0; shift ;;
-    -h|--help) sed -n '2,35p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,38p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "$me: unknown argument $1 (--help)" >&2; exit 2 ;;
   esac
 done
@@ -177,6 +181,9 @@ cid_s=$(dc ps -q slave)
 net=$(docker inspect -f '{{range $k, $v := .NetworkSettings.Networks}}{{$k}}{{end}}' "$cid_m")
 internal=$(docker network inspect -f '{{.Internal}}' "$net")
 echo "$me: master $ip_m and slave $ip_s on network $net (internal: $internal), scenario $TELEOP_SCENARIO"
+if [ "${COMPOSE_PROFILES:-}" = monitor ]; then
+  echo "$me: monitor: http://127.0.0.1:${TELEOP_MONITOR_PORT:-8080}/ (teleop-monitor, docs/monitor.md)"
+fi
 
 pid_of() { docker inspect -f '{{.State.Pid}}' "$1" 2>/dev/null || echo 0; }
 running() { [ "$(docker inspect -f '{{.State.Running}}' "$1" 2>/dev/null)" = true ]; }

@@ -14,6 +14,35 @@ rm -rf "$out"  # before either side starts: nothing writes here yet
 mkdir -p "$out/run"
 echo "demo: slave and master on 127.0.0.1, DDS domain $domain, scenario $scenario"
 common=(--scenario "$scenario" --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1)
+
+# The live page (teleop-monitor, docs/monitor.md) beside the pair, on this host's loopback:
+# port TELEOP_MONITOR_PORT (default 8080), or any free one when that is taken. MONITOR=0: none.
+monitor_pid=
+if [ "${MONITOR:-1}" != 0 ] && [ -x "$build/common/tools/teleop-monitor" ]; then
+  for listen in "127.0.0.1:${TELEOP_MONITOR_PORT:-8080}" 127.0.0.1:0; do
+    "$build/common/tools/teleop-monitor" --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1 \
+      --listen "$listen" > "$out/run/monitor.log" 2>&1 &
+    monitor_pid=$!
+    url=
+    for _ in $(seq 1 50); do  # its start-up line names the bound port; an exit means it failed
+      url=$(sed -n 's|^teleop-monitor: \(http://[^ ]*\) .*|\1|p' "$out/run/monitor.log")
+      [ -n "$url" ] && break
+      kill -0 "$monitor_pid" 2>/dev/null || break
+      sleep 0.1
+    done
+    [ -n "$url" ] && break
+    wait "$monitor_pid" 2>/dev/null || true
+    monitor_pid=
+  done
+  if [ -n "$monitor_pid" ]; then
+    # shellcheck disable=SC2317  # run by pair.sh at exit
+    stop_monitor() { kill -TERM "$monitor_pid" 2>/dev/null || true; wait "$monitor_pid" 2>/dev/null || true; }
+    pair_at_exit stop_monitor
+    echo "demo: live page of the run: $url (teleop-monitor; ssh -L from elsewhere, docs/monitor.md)"
+  else
+    echo "demo: teleop-monitor did not start (see $out/run/monitor.log); running without the live page"
+  fi
+fi
 pair_start slave "$out/run/slave.log" "$build/slave/teleop-slave" "${common[@]}" --out "$out/run/slave"
 pair_start master - "$build/master/teleop-master" "${common[@]}" --out "$out/run/master"
 rc=0

@@ -23,12 +23,13 @@ COPY slave slave
 RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DTELEOP_BUILD_TESTS=OFF \
       -DTELEOP_BUILD_BENCH=OFF >/dev/null \
  && cmake --build build -j"$(nproc)" --target teleop-master teleop-slave teleop-report \
-      teleop-sim teleop-bounds teleop-compare \
+      teleop-sim teleop-bounds teleop-compare teleop-monitor \
  && mkdir -p /opt/dist/master /opt/dist/slave /opt/dist/common/tools \
  && cp build/master/teleop-master /opt/dist/master/ \
  && cp build/slave/teleop-slave /opt/dist/slave/ \
  && cp build/common/tools/teleop-report build/common/tools/teleop-sim \
-       build/common/tools/teleop-bounds build/common/tools/teleop-compare /opt/dist/common/tools/ \
+       build/common/tools/teleop-bounds build/common/tools/teleop-compare \
+       build/common/tools/teleop-monitor /opt/dist/common/tools/ \
  && strip --strip-unneeded /opt/dist/master/* /opt/dist/slave/* /opt/dist/common/tools/*
 
 FROM debian:bookworm AS runtime

@@ -20,3 +20,8 @@ services:
       - ${TELEOP_PKI:?set TELEOP_PKI to make-pki.sh OUT_DIR}/hosts/slave:/run/teleop/pki:ro
     environment:
       TELEOP_SECURITY_DIR: /run/teleop/pki
+  monitor:
+    volumes:
+      - ${TELEOP_PKI:?set TELEOP_PKI to make-pki.sh OUT_DIR}/hosts/monitor:/run/teleop/pki:ro
+    environment:
+      TELEOP_SECURITY_DIR: /run/teleop/pki

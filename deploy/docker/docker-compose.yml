@@ -22,6 +22,7 @@
 #   TELEOP_RUN       the run's directory under it (default compose)
 #   TELEOP_NET       the network's first three octets (default 172.28.77: .2 master, .3 slave)
 #   TELEOP_EXTRA_ARGS  more arguments for both sides, e.g. "--duration 20"
+#   TELEOP_MONITOR_PORT  the monitor's port on the host's 127.0.0.1 (default 8080; profile monitor)
 #
 # No `ulimits`: an engine that cannot raise RLIMIT_RTPRIO / RLIMIT_MEMLOCK (root without
 # CAP_SYS_RESOURCE, as on the build machines) refuses to start a container that asks for more
@@ -87,6 +88,47 @@ services:
       teleop:
         ipv4_address: ${TELEOP_NET:-172.28.77}.3
 
+  # teleop-monitor (docs/monitor.md), the live page of the run, with the profile `monitor`:
+  #   docker-compose -f deploy/docker/docker-compose.yml --profile monitor up
+  #   (or COMPOSE_PROFILES=monitor), then open http://127.0.0.1:${TELEOP_MONITOR_PORT:-8080}/
+  # A read-only DDS participant at .4 on the pair's internal network (--interface: DDS stays
+  # there). A container only on an internal network cannot publish a port, so it also joins
+  # `monitor_web`, an ordinary bridge that carries nothing but the page; the port is published
+  # on the host's loopback only (reach it from elsewhere with ssh -L, docs/monitor.md).
+  monitor:
+    build:
+      context: ../..
+      dockerfile: deploy/docker/Dockerfile
+    image: teleop:local
+    profiles: [monitor]
+    hostname: monitor
+    working_dir: /opt/teleop
+    environment:
+      TELEOP_UID: ${TELEOP_UID:-0}
+      TELEOP_GID: ${TELEOP_GID:-0}
+      TELEOP_EXTRA_ARGS: ""  # the sides' extra arguments (--duration ...) are not its own
+    command:
+      - /opt/teleop/build/common/tools/teleop-monitor
+      - --domain
+      - "${TELEOP_DOMAIN:-42}"
+      - --peer
+      - ${TELEOP_NET:-172.28.77}.2
+      - --peer
+      - ${TELEOP_NET:-172.28.77}.3
+      - --interface
+      - ${TELEOP_NET:-172.28.77}.4
+      - --listen
+      - 0.0.0.0:8080
+    ports:
+      - "127.0.0.1:${TELEOP_MONITOR_PORT:-8080}:8080"
+    networks:
+      teleop:
+        ipv4_address: ${TELEOP_NET:-172.28.77}.4
+      monitor_web: {}
+    stop_signal: SIGTERM
+    stop_grace_period: 5s
+    restart: "no"
+
   # The merged report of a run (figures and report.md), not started by `up`:
   #   docker-compose -f deploy/docker/docker-compose.yml run --rm report
   report:
@@ -108,6 +150,9 @@ services:
       - master and slave in two containers (docker-compose)
 
 networks:
+  # The monitor's published page only (not internal: a port can be published from it).
+  monitor_web:
+    driver: bridge
   teleop:
     driver: bridge
     # The containers reach each other and nothing else: no gateway to the outside.

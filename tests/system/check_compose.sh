@@ -121,6 +121,20 @@ else
   check "docker-compose config with TELEOP_SCENARIO set" false
 fi
 
+# The monitor (issue 12): opt-in (profile), a read-only participant on the pair's network that
+# names both sides as peers, its page published on the host's loopback only.
+ip_mon=$(fact "ip monitor " 3)
+cmd_mon=" $(fact "cmd monitor " 3) "
+check "service monitor exists, in profile monitor" \
+  bash -c "grep -q '^service monitor\$' '$tmp/facts' && awk '/^  monitor:/ { m = 1 } m && /^    profiles:/ { p = 1 } p && /- monitor/ { ok = 1 } /^  [a-z]+:\$/ && !/monitor/ { m = 0; p = 0 } END { exit !ok }' '$tmp/config.yml'"
+case $cmd_mon in *" --peer $ip_m --peer $ip_s --interface $ip_mon "*) r=0 ;; *) r=1 ;; esac
+check "monitor: --peer $ip_m --peer $ip_s --interface $ip_mon" test $r -eq 0
+case $cmd_mon in *" --domain $domain_m "*) r=0 ;; *) r=1 ;; esac
+check "monitor on the sides' DDS domain ($domain_m)" test $r -eq 0
+published=$(awk '/^  monitor:/ { m = 1; next } /^  [a-z_]+:$/ { m = 0 } m && /^    [a-z_]+:/ { p = /^    ports:/; next } m && p && /^    - / { print $2 }' "$tmp/config.yml")
+check "monitor: its port published on 127.0.0.1 only ($published)" \
+  bash -c "[ -n '$published' ] && ! echo '$published' | grep -qv '^127\.0\.0\.1:'"
+
 # The override files.
 dir=$(dirname "$file")
 if "${clean_env[@]}" docker-compose -f "$file" -f "$dir/docker-compose.rt.yml" config >"$tmp/rt.yml" 2>"$tmp/err"; then
@@ -132,10 +146,10 @@ else
 fi
 if "${clean_env[@]}" TELEOP_PKI=/pki docker-compose -f "$file" -f "$dir/docker-compose.secure.yml" config >"$tmp/sec.yml" 2>"$tmp/err"; then
   mounts=$(awk '/^  [a-z]+:$/ { s = $1 } /\/pki\/hosts\// { print s, $2 }' "$tmp/sec.yml" | tr '\n' ' ')
-  check "docker-compose.secure.yml: each side mounts only its own credentials, read-only ($mounts)" \
-    test "$mounts" = "master: /pki/hosts/master:/run/teleop/pki:ro slave: /pki/hosts/slave:/run/teleop/pki:ro "
+  check "docker-compose.secure.yml: each side and the monitor mount only their own credentials, read-only ($mounts)" \
+    test "$mounts" = "master: /pki/hosts/master:/run/teleop/pki:ro monitor: /pki/hosts/monitor:/run/teleop/pki:ro slave: /pki/hosts/slave:/run/teleop/pki:ro "
   n=$(grep -c 'TELEOP_SECURITY_DIR: /run/teleop/pki' "$tmp/sec.yml" || true)
-  check "docker-compose.secure.yml: both sides run with --security-dir" test "$n" -eq 2
+  check "docker-compose.secure.yml: both sides and the monitor run with --security-dir" test "$n" -eq 3
 else
   cat "$tmp/err" >&2
   check "docker-compose config with docker-compose.secure.yml" false
