@@ -6,6 +6,7 @@ set -euo pipefail
 build=${1:-build}
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 source "$here/lib/pair.sh"  # pair_start, pair_wait; stops both sides on Ctrl-C, TERM or an error
+source "$here/lib/monitor.sh"  # monitor_start, monitor_stop
 scenario=${SCENARIO:-deploy/scenarios/case1_free_motion.pbtxt}
 out=out/demo
 domain=$(pair_domain 100 199)  # a domain of its own: other runs on this host do not interfere
@@ -17,28 +18,15 @@ common=(--scenario "$scenario" --domain "$domain" --peer 127.0.0.1 --interface 1
 
 # The live page (teleop-monitor, docs/monitor.md) beside the pair, on this host's loopback:
 # port TELEOP_MONITOR_PORT (default 8080), or any free one when that is taken. MONITOR=0: none.
-monitor_pid=
 if [ "${MONITOR:-1}" != 0 ] && [ -x "$build/common/tools/teleop-monitor" ]; then
+  started=0
   for listen in "127.0.0.1:${TELEOP_MONITOR_PORT:-8080}" 127.0.0.1:0; do
-    "$build/common/tools/teleop-monitor" --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1 \
-      --listen "$listen" > "$out/run/monitor.log" 2>&1 &
-    monitor_pid=$!
-    url=
-    for _ in $(seq 1 50); do  # its start-up line names the bound port; an exit means it failed
-      url=$(sed -n 's|^teleop-monitor: \(http://[^ ]*\) .*|\1|p' "$out/run/monitor.log")
-      [ -n "$url" ] && break
-      kill -0 "$monitor_pid" 2>/dev/null || break
-      sleep 0.1
-    done
-    [ -n "$url" ] && break
-    wait "$monitor_pid" 2>/dev/null || true
-    monitor_pid=
+    if monitor_start "$out/run/monitor.log" "$build/common/tools/teleop-monitor" --domain "$domain" \
+      --peer 127.0.0.1 --interface 127.0.0.1 --listen "$listen"; then started=1; break; fi
   done
-  if [ -n "$monitor_pid" ]; then
-    # shellcheck disable=SC2317  # run by pair.sh at exit
-    stop_monitor() { kill -TERM "$monitor_pid" 2>/dev/null || true; wait "$monitor_pid" 2>/dev/null || true; }
-    pair_at_exit stop_monitor
-    echo "demo: live page of the run: $url (teleop-monitor; ssh -L from elsewhere, docs/monitor.md)"
+  if [ $started = 1 ]; then
+    pair_at_exit monitor_stop
+    echo "demo: live page of the run: $MONITOR_URL (teleop-monitor; ssh -L from elsewhere, docs/monitor.md)"
   else
     echo "demo: teleop-monitor did not start (see $out/run/monitor.log); running without the live page"
   fi

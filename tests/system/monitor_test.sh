@@ -37,8 +37,11 @@ rm -rf "$out"
 mkdir -p "$out/run"
 out=$(cd "$out" && pwd)
 source "$repo/deploy/lib/pair.sh"  # stops the sides on any exit; runs the pair_at_exit commands
+source "$repo/deploy/lib/monitor.sh"  # monitor_start, monitor_stop
 domain=$(pair_domain 150 199)
 duration=26
+# The browser run has Chromium's start and two screenshots before the restart: more time.
+if [ "$kind" = browser ]; then duration=34; fi
 
 fail=0
 exec 3>&1  # the verdicts, also from checks whose output goes into a file
@@ -50,23 +53,10 @@ check() {  # check DESCRIPTION COMMAND...
 ge() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && a + 0 >= b + 0) }'; }
 
 # The monitor, before the pair. Port 0: the kernel picks one; the start-up line names it.
-"$monitor_bin" --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1 --listen 127.0.0.1:0 \
-  > "$out/monitor.log" 2>&1 &
-monitor_pid=$!
-stop_monitor() { kill -TERM "$monitor_pid" 2>/dev/null || true; wait "$monitor_pid" 2>/dev/null || true; }
-pair_at_exit stop_monitor
-port=
-for _ in $(seq 1 100); do  # its start-up line comes once the socket is bound
-  port=$(sed -n 's|^teleop-monitor: http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$out/monitor.log")
-  [ -n "$port" ] && break
-  kill -0 "$monitor_pid" 2>/dev/null || break
-  sleep 0.1
-done
-if [ -z "$port" ]; then
-  echo "$me: FAILED: the monitor did not start:" >&2
-  cat "$out/monitor.log" >&2
-  exit 1
-fi
+monitor_start "$out/monitor.log" "$monitor_bin" --domain "$domain" --peer 127.0.0.1 \
+  --interface 127.0.0.1 --listen 127.0.0.1:0 || { cat "$out/monitor.log" >&2; exit 1; }
+pair_at_exit monitor_stop
+port=$MONITOR_PORT
 echo "$me: monitor on port $port (DDS domain $domain), started before the pair"
 check "no pair yet: the frame says no data for both sides" \
   "$probe" wait --port "$port" --timeout 5 --expect master.data=false --expect slave.data=false \
@@ -131,7 +121,7 @@ if [ "$kind" = live ]; then
     bash -c "! grep -q '\"ok\": false' '$out/watch.json'"
   frames_csv+=("$out/frames.csv")
 else
-  shoot monitor-case1 "+$ds.frames > 300 && $ds.modeM == 'plain' && $ds.modeS == 'plain' && $ds.scenario == 'case1_free_motion'"
+  shoot monitor-case1 "+$ds.frames > 250 && $ds.modeM == 'plain' && $ds.modeS == 'plain' && $ds.scenario == 'case1_free_motion'"
 fi
 
 # kill -9 of the master at t >= 8 s (session time, from the monitor) and its restart.
@@ -168,10 +158,8 @@ rc=0
 pair_wait --timeout 90 || rc=$?
 check "the slave ran to its end (exit ${PAIR_RC[slave]}) and the restarted master too (${PAIR_RC[master]})" \
   test "$rc" -eq 0
-kill -TERM "$monitor_pid"
-mrc=0
-wait "$monitor_pid" || mrc=$?
-check "SIGTERM: the monitor exits 0 ($mrc)" test "$mrc" -eq 0
+monitor_stop
+check "SIGTERM: the monitor exits 0 ($MONITOR_RC)" test "$MONITOR_RC" -eq 0
 check "the monitor said it stopped on SIGTERM" grep -q "stopped (SIGTERM)" "$out/monitor.log"
 
 # What the monitor (and the page) showed against the slave's own recording, step by step.

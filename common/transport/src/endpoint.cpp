@@ -27,6 +27,7 @@
 namespace teleop::transport {
 
 namespace dds = eprosima::fastdds::dds;
+using detail::require;
 
 const char* to_string(PeerGone g) noexcept {
   switch (g) {
@@ -82,11 +83,7 @@ void to_idl(const SessionDigest& d, teleop::SessionInfo& s) {
 using Prefix = eprosima::fastrtps::rtps::GuidPrefix_t;
 using Guid = eprosima::fastrtps::rtps::GUID_t;
 
-std::array<std::uint8_t, 12> to_bytes(const Prefix& p) {
-  std::array<std::uint8_t, 12> b{};
-  for (std::size_t k = 0; k < b.size(); ++k) b[k] = p.value[k];
-  return b;
-}
+using detail::to_bytes;
 
 
 }  // namespace
@@ -354,16 +351,6 @@ struct Endpoint::Impl : dds::DataReaderListener {
   }
 };
 
-namespace {
-
-template <typename T>
-T* require(T* p, const char* what) {
-  if (!p) throw std::runtime_error(std::string("DDS: ") + what + " failed");
-  return p;
-}
-
-}  // namespace
-
 Endpoint::Endpoint(const EndpointOptions& options, const SessionDigest& mine)
     : impl_(std::make_unique<Impl>(options)) {
   Impl& m = *impl_;
@@ -375,15 +362,7 @@ Endpoint::Endpoint(const EndpointOptions& options, const SessionDigest& mine)
       detail::participant_qos(std::string("teleop-") + to_string(options.side), options.peers);
   m.shim->attach(pq);  // UDPv4 only, through the shim; no shared memory
   apply_security(options.security, to_string(options.side), pq);
-  m.participant =
-      require(dds::DomainParticipantFactory::get_instance()->create_participant(options.domain, pq),
-              "create_participant");
-  for (dds::TypeSupport type : {dds::TypeSupport(new teleop::JointStatePubSubType()),
-                                dds::TypeSupport(new teleop::SessionInfoPubSubType())}) {
-    if (type.register_type(m.participant) != ReturnCode_t::RETCODE_OK) {
-      throw std::runtime_error("DDS: register_type failed");
-    }
-  }
+  m.participant = detail::create_participant(options.domain, pq);
   const bool master = options.side == Side::kMaster;
   dds::Topic* own =
       require(m.participant->create_topic(master ? kMasterTopic : kSlaveTopic, "teleop::JointState",

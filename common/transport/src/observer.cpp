@@ -21,22 +21,7 @@
 namespace teleop::transport {
 
 namespace dds = eprosima::fastdds::dds;
-
-namespace {
-
-std::array<std::uint8_t, 12> prefix_bytes(const eprosima::fastrtps::rtps::GuidPrefix_t& p) {
-  std::array<std::uint8_t, 12> b{};
-  for (std::size_t k = 0; k < b.size(); ++k) b[k] = p.value[k];
-  return b;
-}
-
-template <typename T>
-T* require(T* p, const char* what) {
-  if (!p) throw std::runtime_error(std::string("DDS: ") + what + " failed");
-  return p;
-}
-
-}  // namespace
+using detail::require;
 
 struct Observer::Impl : dds::DataReaderListener {
   ObserverSink* sink = nullptr;
@@ -67,7 +52,7 @@ struct Observer::Impl : dds::DataReaderListener {
       while (reader->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;
         SessionDigest d = detail::from_idl(s);
-        d.participant = prefix_bytes(info.sample_identity.writer_guid().guidPrefix);
+        d.participant = detail::to_bytes(info.sample_identity.writer_guid().guidPrefix);
         sink->on_session(d);
       }
       return;
@@ -80,7 +65,7 @@ struct Observer::Impl : dds::DataReaderListener {
       s.t_recv_mono_ns = clock_ns(CLOCK_MONOTONIC);
       s.writer_sn = info.sample_identity.sequence_number().to64long();
       sink->on_state(topic == 0 ? Side::kMaster : Side::kSlave, s,
-                     prefix_bytes(info.sample_identity.writer_guid().guidPrefix));
+                     detail::to_bytes(info.sample_identity.writer_guid().guidPrefix));
     }
   }
 
@@ -107,15 +92,7 @@ Observer::Observer(const ObserverOptions& options, ObserverSink& sink)
   dds::DomainParticipantQos pq = detail::participant_qos("teleop-monitor", options.peers);
   detail::udpv4_only(pq, options.interfaces);
   apply_security(options.security, "monitor", pq);
-  m.participant =
-      require(dds::DomainParticipantFactory::get_instance()->create_participant(options.domain, pq),
-              "create_participant");
-  for (dds::TypeSupport type : {dds::TypeSupport(new teleop::JointStatePubSubType()),
-                                dds::TypeSupport(new teleop::SessionInfoPubSubType())}) {
-    if (type.register_type(m.participant) != ReturnCode_t::RETCODE_OK) {
-      throw std::runtime_error("DDS: register_type failed");
-    }
-  }
+  m.participant = detail::create_participant(options.domain, pq);
   dds::Subscriber* sub =
       require(m.participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT), "create_subscriber");
   // No deadline or liveliness requested: a reader that requests them refuses writers that do

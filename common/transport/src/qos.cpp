@@ -1,6 +1,8 @@
 // The participant set-up and QoS shared by the Endpoint and the Observer (see qos.hpp).
 #include "qos.hpp"
 
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
@@ -33,6 +35,20 @@ dds::DomainParticipantQos participant_qos(const std::string& name,
     pq.wire_protocol().builtin.initialPeersList.push_back(loc);
   }
   return pq;
+}
+
+dds::DomainParticipant* create_participant(int domain, const dds::DomainParticipantQos& qos) {
+  dds::DomainParticipant* p = require(
+      dds::DomainParticipantFactory::get_instance()->create_participant(domain, qos),
+      "create_participant");
+  for (dds::TypeSupport type : {dds::TypeSupport(new teleop::JointStatePubSubType()),
+                                dds::TypeSupport(new teleop::SessionInfoPubSubType())}) {
+    if (type.register_type(p) != ReturnCode_t::RETCODE_OK) {
+      dds::DomainParticipantFactory::get_instance()->delete_participant(p);
+      throw std::runtime_error("DDS: register_type failed");
+    }
+  }
+  return p;
 }
 
 void udpv4_only(dds::DomainParticipantQos& qos, const std::vector<std::string>& interfaces) {

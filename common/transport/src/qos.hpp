@@ -2,15 +2,23 @@
 // the read-only Observer (teleop-monitor). Private to teleop_transport (DDS types appear here).
 #pragma once
 
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include <array>
+#include <cstdint>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/rtps/common/GuidPrefix_t.hpp>
 
 #include "teleop/transport/endpoint.hpp"
 #include "teleop/transport/sample.hpp"
+
+namespace eprosima::fastdds::dds {
+class DomainParticipant;
+}
 
 namespace teleop {
 class JointState;
@@ -29,6 +37,18 @@ inline constexpr const char* kSessionTopic = "teleop_session";
 eprosima::fastdds::dds::DomainParticipantQos participant_qos(const std::string& name,
                                                              const std::vector<std::string>& peers);
 
+/// `p`, or std::runtime_error("DDS: <what> failed") when a creation returned null.
+template <typename T>
+T* require(T* p, const char* what) {
+  if (!p) throw std::runtime_error(std::string("DDS: ") + what + " failed");
+  return p;
+}
+
+/// Creates the participant on `domain` and registers both IDL types (JointState, SessionInfo);
+/// throws std::runtime_error naming the step that failed.
+eprosima::fastdds::dds::DomainParticipant* create_participant(
+    int domain, const eprosima::fastdds::dds::DomainParticipantQos& qos);
+
 /// UDPv4 only, restricted to `interfaces` (empty: all); no shared memory. For a participant that
 /// has no netem shim (an observer).
 void udpv4_only(eprosima::fastdds::dds::DomainParticipantQos& qos,
@@ -43,6 +63,13 @@ eprosima::fastdds::dds::DataReaderQos state_reader_qos(double deadline_s);
 /// Session topic: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST (a late joiner still gets the digest).
 eprosima::fastdds::dds::DataWriterQos session_writer_qos();
 eprosima::fastdds::dds::DataReaderQos session_reader_qos();
+
+/// An RTPS GUID prefix (a participant) as the bytes SessionDigest::participant holds.
+inline std::array<std::uint8_t, 12> to_bytes(const eprosima::fastrtps::rtps::GuidPrefix_t& p) {
+  std::array<std::uint8_t, 12> b{};
+  for (std::size_t k = 0; k < b.size(); ++k) b[k] = p.value[k];
+  return b;
+}
 
 /// The wire's JointState as plain data (no receiver stamps).
 StateSample from_idl(const teleop::JointState& js);

@@ -37,7 +37,7 @@ struct SessionDigest {
   /// master's proposal, > 0 the agreed start (a restarted side rejoins at it).
   std::int64_t start_unix_ns = 0;
   /// For observers (teleop-monitor), not compared: the clock mode's name and the control period.
-  std::string clock_mode;
+  std::string clock_mode{};
   std::uint64_t period_ns = 0;
   /// Who published it (received digests only): the RTPS GUID prefix of its participant.
   std::array<std::uint8_t, 12> participant{};
