@@ -76,11 +76,13 @@ gtest_discover_tests(test_hostile DISCOVERY_MODE PRE_TEST
 # kill -9 of the master and its restart (the slave's hold and the rejoin seen through the
 # monitor), SIGTERM (exit 0). monitor_browser: headless Chromium loads the page during such a run,
 # its hook (#teleop-state, #teleop-history) against the recording, screenshots of the running
-# pair and of the hold (docs/img/ with MONITOR_SCREENSHOTS=DIR). About 35 s each.
+# pair and of the hold (docs/img/ with MONITOR_SCREENSHOTS=DIR). monitor_secured: with
+# DDS-Security, the 'monitor' identity reads the pair, a monitor without credentials sees nothing.
+# About 35, 40 and 20 s.
 add_executable(teleop-ws-probe teleop_ws_probe.cpp)
 target_link_libraries(teleop-ws-probe PRIVATE teleop::core teleop::recording Boost::headers
                                               Threads::Threads CLI11::CLI11 teleop::warnings)
-foreach(kind live browser)
+foreach(kind live browser secured)
   add_test(NAME monitor_${kind}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/monitor_test.sh ${kind} ${PROJECT_BINARY_DIR}
             ${CMAKE_CURRENT_BINARY_DIR}/monitor_${kind})

@@ -16,15 +16,19 @@
 #   the hold; what the page shows (its #teleop-state and #teleop-history hook) is checked, and
 #   screenshots are written (into MONITOR_SCREENSHOTS=DIR too, e.g. docs/img). Skips (77) when
 #   chromium is not installed (deploy/bootstrap.sh installs it).
+# secured: a shorter run with DDS-Security (deploy/security/make-pki.sh credentials, each side its
+#   own --security-dir): a monitor with the read-only `monitor` identity sees both sides and the
+#   session, its frames agree with the recording; a monitor without credentials, started at the
+#   same time, sees nothing. No kill, no clients.
 # Exit 0 when every check holds, 1 otherwise, 2 on bad usage.
 set -euo pipefail
-kind=${1:?usage: monitor_test.sh live|browser BUILD_DIR OUT_DIR}
-build=$(cd "${2:?usage: monitor_test.sh live|browser BUILD_DIR OUT_DIR}" && pwd)
-out=${3:?usage: monitor_test.sh live|browser BUILD_DIR OUT_DIR}
+kind=${1:?usage: monitor_test.sh live|browser|secured BUILD_DIR OUT_DIR}
+build=$(cd "${2:?usage: monitor_test.sh live|browser|secured BUILD_DIR OUT_DIR}" && pwd)
+out=${3:?usage: monitor_test.sh live|browser|secured BUILD_DIR OUT_DIR}
 me=monitor_$kind
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 repo=$(cd "$here/../.." && pwd)
-case $kind in live|browser) ;; *) echo "$me: expected live or browser, got '$kind'" >&2; exit 2 ;; esac
+case $kind in live|browser|secured) ;; *) echo "$me: expected live, browser or secured, got '$kind'" >&2; exit 2 ;; esac
 chromium_bin=$(command -v chromium || command -v chromium-browser || true)
 if [ "$kind" = browser ] && [ -z "$chromium_bin" ]; then
   echo "$me: skipped: chromium is not installed (deploy/bootstrap.sh installs Debian's chromium)"
@@ -51,6 +55,53 @@ check() {  # check DESCRIPTION COMMAND...
   if "$@"; then echo "$me: ok: $what" >&3; else echo "$me: FAILED: $what" >&2; fail=1; fi
 }
 ge() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && a + 0 >= b + 0) }'; }
+
+if [ "$kind" = secured ]; then
+  bash "$repo/deploy/security/make-pki.sh" "$out/pki" > "$out/pki.log" 2>&1 ||
+    { cat "$out/pki.log" >&2; exit 1; }
+  # The unauthenticated one first (monitor.sh keeps one monitor: its PID by hand).
+  "$monitor_bin" --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1 --listen 127.0.0.1:0 \
+    > "$out/monitor-plain.log" 2>&1 &
+  plain_pid=$!
+  stop_plain() { kill -TERM "$plain_pid" 2>/dev/null || true; wait "$plain_pid" 2>/dev/null || true; }
+  pair_at_exit stop_plain
+  monitor_start "$out/monitor.log" "$monitor_bin" --domain "$domain" --peer 127.0.0.1 \
+    --interface 127.0.0.1 --listen 127.0.0.1:0 --security-dir "$out/pki/hosts/monitor" ||
+    { cat "$out/monitor.log" >&2; exit 1; }
+  pair_at_exit monitor_stop
+  plain_port=
+  for _ in $(seq 1 100); do
+    plain_port=$(sed -n 's|^teleop-monitor: http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$out/monitor-plain.log")
+    [ -n "$plain_port" ] && break
+    sleep 0.1
+  done
+  common=(--scenario "$repo/deploy/scenarios/case1_free_motion.pbtxt" --domain "$domain"
+          --peer 127.0.0.1 --interface 127.0.0.1 --duration 14 --wait-timeout 30)
+  pair_start slave "$out/run/slave.log" "$build/slave/teleop-slave" "${common[@]}" \
+    --security-dir "$out/pki/hosts/slave" --out "$out/run/slave"
+  pair_start master "$out/run/master.log" "$build/master/teleop-master" "${common[@]}" \
+    --security-dir "$out/pki/hosts/master" --out "$out/run/master"
+  check "the secured monitor (identity 'monitor') sees both sides and the session" \
+    "$probe" wait --port "$MONITOR_PORT" --timeout 40 --expect master.data=true \
+    --expect slave.data=true --expect session.scenario=case1_free_motion > "$out/frame-secured.json"
+  "$probe" watch --port "$MONITOR_PORT" --clients 1 --seconds 4 --frames-out "$out/frames.csv" \
+    > "$out/watch.json" || true
+  check "meanwhile the monitor without credentials sees nothing (no session, no data)" \
+    "$probe" wait --port "$plain_port" --timeout 2 --expect session=null --expect master.data=false \
+    --expect slave.data=false > "$out/frame-plain.json"
+  rc=0
+  pair_wait --timeout 90 || rc=$?
+  check "the secured pair ran to its end" test "$rc" -eq 0
+  check "the secured run was secured" grep -q "DDS-Security on" "$out/run/slave.log"
+  monitor_stop
+  check "SIGTERM: the secured monitor exits 0 ($MONITOR_RC)" test "$MONITOR_RC" -eq 0
+  if "$probe" compare --frames "$out/frames.csv" --recording "$out/run/slave/recording.pb" \
+    --tol 0.05 > "$out/compare.json"; then cmp_ok=0; else cmp_ok=1; fi
+  cat "$out/compare.json"
+  check "its q_s against the recording at the same step, within 0.05 rad" test "$cmp_ok" -eq 0
+  [ "$fail" -eq 0 ] && echo "$me: all checks passed"
+  exit "$fail"
+fi
 
 # The monitor, before the pair. Port 0: the kernel picks one; the start-up line names it.
 monitor_start "$out/monitor.log" "$monitor_bin" --domain "$domain" --peer 127.0.0.1 \
