@@ -2,6 +2,7 @@
 // (it subscribes to both state topics and the session topic, never writes) and a small HTTP /
 // WebSocket server: GET / is the page, /ws streams one JSON frame per display tick, /frame.json
 // is the newest frame (docs/monitor.md).
+#include <sys/resource.h>
 #include <time.h>
 
 #include <CLI/CLI.hpp>
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
   monitor::ServerOptions so;
   monitor::ViewOptions vo;
   bool quiet = false;
+  int nice = 10;
   app.add_option("--domain", oo.domain, "DDS domain id of the pair")->check(CLI::Range(0, 232));
   app.add_option("--peer", oo.peers,
                  "an IPv4 address of a side (repeatable: give both sides' on two hosts)")
@@ -60,6 +62,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.05, 60.0));
   app.add_option("--security-dir", security_dir,
                  "DDS-Security credentials with a 'monitor' identity (deploy/security/make-pki.sh)");
+  app.add_option("--nice", nice,
+                 "niceness of the monitor (a viewer yields to the sides' non-real-time threads)")
+      ->check(CLI::Range(0, 19));
   app.add_flag("-q,--quiet", quiet, "no start-up line");
   try {
     app.parse(argc, argv);
@@ -92,6 +97,10 @@ int main(int argc, char** argv) {
     }
   }
 
+  // Its threads (DDS, network) all inherit it; failing to lower its own priority is harmless.
+  if (nice > 0 && setpriority(PRIO_PROCESS, 0, nice) != 0 && !quiet) {
+    std::perror("teleop-monitor: setpriority (running at normal priority)");
+  }
   try {
     monitor::SessionView view(vo);
     transport::Observer* observer = nullptr;  // set below; the server reads it on its thread

@@ -146,7 +146,9 @@ for i in "${!EXTRA_NAMES[@]}"; do
   n=${EXTRA_NAMES[$i]}
   [[ -n "${EXTRA_TOPICS[i]}" ]] || EXTRA_TOPICS[i]=$DEFAULT_TOPICS
   [[ "$n" =~ ^[A-Za-z0-9_-]+$ ]] || die "--extra-identity must be letters, digits, '_' or '-', got '$n'"
-  [[ "$n" != "ca" && "$n" != "permissions_ca" ]] || die "--extra-identity '$n' is a reserved name"
+  case $n in
+    ca | permissions_ca | master | slave | monitor) die "--extra-identity '$n' is a reserved name" ;;
+  esac
   [[ "${EXTRA_TOPICS[$i]}" =~ ^[A-Za-z0-9_,*?-]+$ ]] ||
     die "the topics of --extra-identity $n must be a comma-separated list of topic names, got '${EXTRA_TOPICS[$i]}'"
 done
