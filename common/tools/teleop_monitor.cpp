@@ -50,7 +50,8 @@ int main(int argc, char** argv) {
   app.add_option("--peer", oo.peers,
                  "an IPv4 address of a side (repeatable: give both sides' on two hosts)")
       ->required();
-  app.add_option("--interface", oo.interfaces, "local IPv4 address to use (repeatable; default all)");
+  app.add_option("--interface", oo.interfaces,
+                 "local IPv4 address to use (repeatable; default all)");
   app.add_option("--listen", listen,
                  "HOST:PORT of the page and the WebSocket (loopback by default; port 0: any)");
   app.add_option("--rate", so.rate_hz, "frames per second to each client")
@@ -58,10 +59,12 @@ int main(int argc, char** argv) {
   app.add_option("--client-queue", so.client_queue,
                  "frames waiting per client before the oldest is dropped")
       ->check(CLI::Range(1, 1000));
-  app.add_option("--silence", vo.silence_s, "seconds without a sample before a side shows 'no data'")
+  app.add_option("--silence", vo.silence_s,
+                 "seconds without a sample before a side shows 'no data'")
       ->check(CLI::Range(0.05, 60.0));
-  app.add_option("--security-dir", security_dir,
-                 "DDS-Security credentials with a 'monitor' identity (deploy/security/make-pki.sh)");
+  app.add_option(
+      "--security-dir", security_dir,
+      "DDS-Security credentials with a 'monitor' identity (deploy/security/make-pki.sh)");
   app.add_option("--nice", nice,
                  "niceness of the monitor (a viewer yields to the sides' non-real-time threads)")
       ->check(CLI::Range(0, 19));
@@ -118,12 +121,16 @@ int main(int argc, char** argv) {
     if (!quiet) {
       std::string peers;
       for (const std::string& p : oo.peers) peers += (peers.empty() ? "" : ",") + p;
-      std::fprintf(stderr, "teleop-monitor: http://%s:%u/ (WebSocket /ws), DDS domain %d, peers %s\n",
-                   so.listen_host.c_str(), static_cast<unsigned>(server.port()), oo.domain,
-                   peers.c_str());
+      std::fprintf(
+          stderr, "teleop-monitor: http://%s:%u/ (WebSocket /ws), DDS domain %d, peers %s\n",
+          so.listen_host.c_str(), static_cast<unsigned>(server.port()), oo.domain, peers.c_str());
     }
     const int sig = server.run();
-    if (!quiet) std::fprintf(stderr, "teleop-monitor: stopped (%s)\n", sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "stop");
+    if (!quiet)
+      std::fprintf(stderr, "teleop-monitor: stopped (%s)\n",
+                   sig == SIGINT    ? "SIGINT"
+                   : sig == SIGTERM ? "SIGTERM"
+                                    : "stop");
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "teleop-monitor: " << e.what() << "\n";

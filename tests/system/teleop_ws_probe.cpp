@@ -7,7 +7,8 @@
 //           N WebSocket clients that read (each sends some junk the monitor must ignore) and K
 //           that stop reading after their first frame, for S s; prints one JSON line: each
 //           reading client's frames and rate, the monitor's dropped count, whether the stalled
-//           ones were still connected. Client 0's frames go to CSV (n,t_s,slave_seq,q_s...,mode_m,mode_s)
+//           ones were still connected. Client 0's frames go to CSV
+//           (n,t_s,slave_seq,q_s...,mode_m,mode_s)
 //   page    --devtools PORT [--wait-js EXPR [--timeout S]] [--js EXPR] [--screenshot PNG]
 //           drives a headless Chromium started with --remote-debugging-port=PORT through the
 //           DevTools protocol: waits until EXPR (JavaScript, on the page) is true, prints the
@@ -233,8 +234,8 @@ int cmd_watch(const Target& t, int clients, int stalled, double seconds,
     const double rate = r.frames > 1 && span > 0 ? static_cast<double>(r.frames - 1) / span : 0.0;
     std::printf("%s{\"reads\": %s, \"frames\": %ld, \"rate_hz\": %.2f, \"ok\": %s%s%s%s}",
                 c ? ", " : "", c < clients ? "true" : "false", r.frames, rate,
-                r.ok ? "true" : "false", r.error.empty() ? "" : ", \"error\": \"",
-                r.error.c_str(), r.error.empty() ? "" : "\"");
+                r.ok ? "true" : "false", r.error.empty() ? "" : ", \"error\": \"", r.error.c_str(),
+                r.error.empty() ? "" : "\"");
     all_ok = all_ok && r.ok;
   }
   std::printf("], \"monitor_clients\": %s, \"monitor_dropped\": %s}\n", monitor_clients.c_str(),
@@ -286,8 +287,8 @@ class Page {
   }
   // The value of a JavaScript expression on the page, as text.
   std::string eval(const std::string& expr) {
-    const Json r = call("Runtime.evaluate",
-                        "{\"expression\":" + quote(expr) + ",\"returnByValue\":true}");
+    const Json r =
+        call("Runtime.evaluate", "{\"expression\":" + quote(expr) + ",\"returnByValue\":true}");
     const Json& v = r["result"];
     if (v.has("value")) {
       const Json& x = v["value"];
@@ -331,8 +332,8 @@ int cmd_page(const std::string& port, const std::string& wait_js, double timeout
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     while (p.eval("Boolean(" + wait_js + ")") != "true") {
       if (std::chrono::steady_clock::now() > end) {
-        std::fprintf(stderr, "teleop-ws-probe page: '%s' not true within %.0f s\n",
-                     wait_js.c_str(), timeout_s);
+        std::fprintf(stderr, "teleop-ws-probe page: '%s' not true within %.0f s\n", wait_js.c_str(),
+                     timeout_s);
         return 1;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(100));  // polling period

@@ -46,8 +46,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   template <class Request, class OnOpen>
   void start(const Request& req, OnOpen on_open) {
-    websocket::stream_base::timeout t = websocket::stream_base::timeout::suggested(
-        beast::role_type::server);
+    websocket::stream_base::timeout t =
+        websocket::stream_base::timeout::suggested(beast::role_type::server);
     t.handshake_timeout = std::chrono::seconds(2);
     ws_.set_option(t);
     ws_.read_message_max(4096);  // clients have nothing to say; whatever they send is ignored
@@ -149,8 +149,7 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   }
 
   void accept() {
-    acceptor.async_accept(ioc, [self = shared_from_this()](
-                                                     beast::error_code ec, tcp::socket s) {
+    acceptor.async_accept(ioc, [self = shared_from_this()](beast::error_code ec, tcp::socket s) {
       if (self->stopping) return;
       if (!ec) self->serve_http(std::move(s));
       self->accept();
@@ -164,7 +163,8 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
     beast::flat_buffer buffer;
     std::unique_ptr<http::request_parser<http::string_body>> parser;
     http::response<http::string_body> res;
-    Http(std::shared_ptr<Impl> s, tcp::socket&& sock) : server(std::move(s)), stream(std::move(sock)) {}
+    Http(std::shared_ptr<Impl> s, tcp::socket&& sock)
+        : server(std::move(s)), stream(std::move(sock)) {}
 
     void read() {
       parser = std::make_unique<http::request_parser<http::string_body>>();
@@ -210,8 +210,8 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
       }
     }
 
-    void respond(const http::request<http::string_body>& req, http::status status,
-                 const char* type, const std::string& body) {
+    void respond(const http::request<http::string_body>& req, http::status status, const char* type,
+                 const std::string& body) {
       res = http::response<http::string_body>(status, req.version());
       res.set(http::field::server, "teleop-monitor");
       res.set(http::field::content_type, type);
@@ -219,14 +219,15 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
       res.keep_alive(req.keep_alive());
       if (req.method() != http::verb::head) res.body() = body;
       res.prepare_payload();
-      http::async_write(stream, res, [self = shared_from_this()](beast::error_code ec, std::size_t) {
-        if (ec || !self->res.keep_alive() || self->server->stopping) {
-          beast::error_code ignored;
-          self->stream.socket().shutdown(tcp::socket::shutdown_both, ignored);
-          return;
-        }
-        self->read();
-      });
+      http::async_write(stream, res,
+                        [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                          if (ec || !self->res.keep_alive() || self->server->stopping) {
+                            beast::error_code ignored;
+                            self->stream.socket().shutdown(tcp::socket::shutdown_both, ignored);
+                            return;
+                          }
+                          self->read();
+                        });
     }
   };
 

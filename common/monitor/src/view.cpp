@@ -70,15 +70,15 @@ void SessionView::on_state(Side side, const transport::StateSample& s,
         (slave_echoes_.empty() || s.t_send_ns > slave_echoes_.back().t_send_ns)) {
       slave_echoes_.push_back(Echo{s.t_send_ns, s.echo_t_send_ns, s.echo_t_recv_ns});
     }
-    while (slave_echoes_.size() > 8192 ||
-           (!slave_echoes_.empty() && s.t_send_ns - slave_echoes_.front().t_send_ns > 5'000'000'000)) {
+    while (
+        slave_echoes_.size() > 8192 ||
+        (!slave_echoes_.empty() && s.t_send_ns - slave_echoes_.front().t_send_ns > 5'000'000'000)) {
       slave_echoes_.pop_front();
     }
   } else if (s.echo_t_send_ns != 0 && s.echo_t_send_ns != last_master_echo_ns_) {
     last_master_echo_ns_ = s.echo_t_send_ns;
-    const auto it = std::lower_bound(
-        slave_echoes_.begin(), slave_echoes_.end(), s.echo_t_send_ns,
-        [](const Echo& e, std::int64_t t) { return e.t_send_ns < t; });
+    const auto it = std::lower_bound(slave_echoes_.begin(), slave_echoes_.end(), s.echo_t_send_ns,
+                                     [](const Echo& e, std::int64_t t) { return e.t_send_ns < t; });
     if (it != slave_echoes_.end() && it->t_send_ns == s.echo_t_send_ns) {
       sync_.on_sample(it->t1_ns, it->t2_ns, s.echo_t_send_ns, s.echo_t_recv_ns);
     }
@@ -169,8 +169,8 @@ std::string SessionView::frame(std::int64_t now_mono_ns, std::int64_t now_unix_n
     } else {
       for (const char* key : {"seq", "t_s", "mode", "q", "dq", "tau", "age_ms"}) o.raw(key, "null");
     }
-    o.num("rate_hz", span_s > 0 ? static_cast<double>(last.received[k] - first.received[k]) / span_s
-                                : NAN)
+    o.num("rate_hz",
+          span_s > 0 ? static_cast<double>(last.received[k] - first.received[k]) / span_s : NAN)
         .integer("writers", extras.health[k].writers)
         .uinteger("liveliness_lost", extras.health[k].liveliness_lost);
     f.object(k == 0 ? "master" : "slave", o);
@@ -193,7 +193,8 @@ std::string SessionView::frame(std::int64_t now_mono_ns, std::int64_t now_unix_n
       mode_ == transport::ClockMode::kEstimate && est.valid ? est.measured_offset_ns : 0;
   // Both sides must be heard: a silent sender's last sample would keep its delay on show.
   const auto delay_ms = [&](const SideData& receiver, std::int64_t sign) {
-    if (!alive(master_) || !alive(slave_) || receiver.s.echo_t_send_ns == 0 || receiver.s.echo_t_recv_ns == 0) {
+    if (!alive(master_) || !alive(slave_) || receiver.s.echo_t_send_ns == 0 ||
+        receiver.s.echo_t_recv_ns == 0) {
       return static_cast<double>(NAN);
     }
     return 1e-6 * static_cast<double>(receiver.s.echo_t_recv_ns - receiver.s.echo_t_send_ns -
@@ -221,8 +222,9 @@ std::string SessionView::frame(std::int64_t now_mono_ns, std::int64_t now_unix_n
       .num("bound_ms", 1e-6 * static_cast<double>(est.asymmetry_bound_ns));
   f.object("clock", clock);
   json::Object mon;
-  mon.integer("clients", extras.clients).uinteger("dropped", extras.dropped).uinteger("rejected",
-                                                                                    rejected_);
+  mon.integer("clients", extras.clients)
+      .uinteger("dropped", extras.dropped)
+      .uinteger("rejected", rejected_);
   f.object("monitor", mon);
   return f.text();
 }

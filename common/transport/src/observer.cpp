@@ -99,15 +99,15 @@ Observer::Observer(const ObserverOptions& options, ObserverSink& sink)
   // not offer them, and the sides offer them only when their watchdog is on.
   const dds::DataReaderQos rq = detail::state_reader_qos(0.0);
   for (const char* name : {detail::kMasterTopic, detail::kSlaveTopic}) {
-    dds::Topic* t = require(
-        m.participant->create_topic(name, "teleop::JointState", dds::TOPIC_QOS_DEFAULT),
-        "create_topic (state)");
+    dds::Topic* t =
+        require(m.participant->create_topic(name, "teleop::JointState", dds::TOPIC_QOS_DEFAULT),
+                "create_topic (state)");
     require(sub->create_datareader(t, rq, &m), "create_datareader (state)");
   }
-  dds::Topic* session = require(m.participant->create_topic(detail::kSessionTopic,
-                                                            "teleop::SessionInfo",
-                                                            dds::TOPIC_QOS_DEFAULT),
-                                "create_topic (session)");
+  dds::Topic* session =
+      require(m.participant->create_topic(detail::kSessionTopic, "teleop::SessionInfo",
+                                          dds::TOPIC_QOS_DEFAULT),
+              "create_topic (session)");
   require(sub->create_datareader(session, detail::session_reader_qos(), &m),
           "create_datareader (session)");
 }

@@ -1,13 +1,13 @@
 // The participant set-up and QoS shared by the Endpoint and the Observer (see qos.hpp).
 #include "qos.hpp"
 
-#include <fastdds/dds/domain/DomainParticipant.hpp>
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
 #include <cmath>
 #include <cstdint>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <memory>
 
 #include "teleopPubSubTypes.h"
@@ -38,9 +38,9 @@ dds::DomainParticipantQos participant_qos(const std::string& name,
 }
 
 dds::DomainParticipant* create_participant(int domain, const dds::DomainParticipantQos& qos) {
-  dds::DomainParticipant* p = require(
-      dds::DomainParticipantFactory::get_instance()->create_participant(domain, qos),
-      "create_participant");
+  dds::DomainParticipant* p =
+      require(dds::DomainParticipantFactory::get_instance()->create_participant(domain, qos),
+              "create_participant");
   for (dds::TypeSupport type : {dds::TypeSupport(new teleop::JointStatePubSubType()),
                                 dds::TypeSupport(new teleop::SessionInfoPubSubType())}) {
     if (type.register_type(p) != ReturnCode_t::RETCODE_OK) {

@@ -2,16 +2,15 @@
 // the read-only Observer (teleop-monitor). Private to teleop_transport (DDS types appear here).
 #pragma once
 
-#include <stdexcept>
-#include <string>
-#include <vector>
-
 #include <array>
 #include <cstdint>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/rtps/common/GuidPrefix_t.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "teleop/transport/endpoint.hpp"
 #include "teleop/transport/sample.hpp"
@@ -23,7 +22,7 @@ class DomainParticipant;
 namespace teleop {
 class JointState;
 class SessionInfo;
-}
+}  // namespace teleop
 
 namespace teleop::transport::detail {
 

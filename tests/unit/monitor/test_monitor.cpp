@@ -114,8 +114,8 @@ TEST(MonitorFrame, EstimateModeTakesTheClockOffsetOut) {
     StateSample s = sample(static_cast<std::uint64_t>(k), 0, 0);
     s.t_send_ns = kUnix0 + k * kMs + theta;
     s.t_recv_ns = s.t_send_ns;
-    s.echo_t_send_ns = kUnix0 + k * kMs - fwd;       // master clock
-    s.echo_t_recv_ns = kUnix0 + k * kMs + theta;     // slave clock
+    s.echo_t_send_ns = kUnix0 + k * kMs - fwd;          // master clock
+    s.echo_t_recv_ns = kUnix0 + k * kMs + theta;        // slave clock
     m.echo_t_send_ns = kUnix0 + k * kMs - bwd + theta;  // the slave sample of step k - 25
     m.echo_t_recv_ns = kUnix0 + k * kMs;
     v.on_state(Side::kSlave, s, kWriter);
@@ -163,7 +163,8 @@ TEST(MonitorFrame, SafetyModesAndSilence) {
   EXPECT_FALSE(f["slave"]["data"].b);
   EXPECT_EQ(f["master"]["seq"].num(), 10);
   EXPECT_EQ(f["dT_fwd_ms"].type, Json::Type::kNull);
-  EXPECT_EQ(teleop::monitor::mode_name(teleop::transport::kFlagShuttingDown), std::string("stopping"));
+  EXPECT_EQ(teleop::monitor::mode_name(teleop::transport::kFlagShuttingDown),
+            std::string("stopping"));
 }
 
 TEST(MonitorFrame, RejectsImplausibleSamples) {

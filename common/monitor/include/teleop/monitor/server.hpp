@@ -25,8 +25,7 @@ class Server {
  public:
   /// Binds the listening socket; throws std::runtime_error ("cannot listen on HOST:PORT: why").
   /// `extras` is called on the network thread each tick for the DDS health.
-  Server(const ServerOptions& options, SessionView& view,
-         std::function<FrameExtras()> extras);
+  Server(const ServerOptions& options, SessionView& view, std::function<FrameExtras()> extras);
   ~Server();
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;

@@ -63,7 +63,7 @@ class SessionView final : public transport::ObserverSink {
     transport::StateSample s;
     std::array<std::uint8_t, 12> writer{};
     std::uint64_t received = 0;  ///< samples taken from DDS and accepted
-    std::uint64_t fresh = 0;     ///< of those, how many brought a new echo (a new remote sample used)
+    std::uint64_t fresh = 0;  ///< of those, how many brought a new echo (a new remote sample used)
     std::int64_t last_echo_ns = 0;
     std::optional<transport::SessionDigest> digest;
   };
