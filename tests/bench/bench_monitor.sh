@@ -3,7 +3,8 @@
 # 1 kHz processes on loopback) for PAIR_SECONDS, without a monitor and with one attached and
 # CLIENTS WebSocket clients reading it all along, in the order without, with, with, without
 # (ABBA: a load that drifts during the bench falls on both alike); the pair's deadline misses and
-# late error in each, against the machine's floor (rt_floor: two bare 1 kHz SCHED_FIFO loops,
+# late error in each, and a fifth run with the monitor attached from t = 5 s to t = 20 s only;
+# all against the machine's floor (rt_floor: two bare 1 kHz SCHED_FIFO loops,
 # FLOOR_SECONDS before and after); and the monitor's CPU (utime + stime from /proc/PID/stat over
 # the run) and memory (VmRSS each second, VmHWM at the end). Prints the figures and writes
 # OUT_DIR/summary.json. A benchmark: nothing is asserted.
@@ -36,6 +37,41 @@ pair_at_exit monitor_stop
 cpu_ticks() { awk '{ sub(/.*\) /, ""); print $12 + $13 }' "/proc/$1/stat"; }  # utime + stime
 sample_monitor() {  # pair_wait's tick: the monitor's resident memory
   awk '/^VmRSS:/ { print $2 }' "/proc/$MONITOR_PID/status" >> "$run_dir/monitor-rss.txt" 2>/dev/null || true
+}
+
+# attach: the pair from the start, the monitor (and its clients) from t = 5 s to t = 20 s of it:
+# attaching and detaching during the run. The slave's status line gives its t.
+run_attach() {  # NAME DOMAIN
+  local name=$1 domain=$2 rc=0 i
+  run_dir=$out/$name
+  mkdir -p "$run_dir"
+  local common=(--scenario deploy/scenarios/case1_free_motion.pbtxt --duration "$duration"
+                --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1)
+  pair_start slave "$run_dir/slave.log" "$build/slave/teleop-slave" "${common[@]}" --out "$run_dir/slave"
+  pair_start master "$run_dir/master.log" "$build/master/teleop-master" "${common[@]}" --quiet --out "$run_dir/master"
+  slave_t() { sed -n 's/^slave t= *\([0-9.]*\)\/.*/\1/p' "$run_dir/slave.log" | tail -n 1; }
+  until_t() {  # the slave's status line (2 Hz) at t >= $1, for at most the run's length
+    for ((i = 0; i < (duration + 60) * 10; ++i)); do
+      awk -v a="$(slave_t)" -v b="$1" 'BEGIN { exit !(a != "" && a + 0 >= b) }' && return 0
+      sleep 0.1
+    done
+    return 1
+  }
+  until_t 5
+  monitor_start "$run_dir/monitor.log" "$monitor_bin" --domain "$domain" --peer 127.0.0.1 \
+    --interface 127.0.0.1 --listen 127.0.0.1:0 || { cat "$run_dir/monitor.log" >&2; exit 1; }
+  "$probe" watch --port "$MONITOR_PORT" --clients "$clients" --seconds 14 > "$run_dir/watch.json" &
+  local watch_pid=$!
+  echo "  $name: monitor attached at t = $(slave_t) s"
+  until_t 20
+  wait "$watch_pid" || true
+  monitor_stop
+  echo "  $name: monitor detached at t = $(slave_t) s (exit $MONITOR_RC)"
+  pair_wait --timeout $(( duration + 120 )) || rc=$?
+  if [ "$rc" != 0 ]; then
+    echo "bench_monitor: the $name run failed: master exit ${PAIR_RC[master]}, slave exit ${PAIR_RC[slave]}" >&2
+    exit 1
+  fi
 }
 
 run() {  # NAME with|without DOMAIN
@@ -81,11 +117,12 @@ run() {  # NAME with|without DOMAIN
 
 echo "machine floor: rt_floor, 2 bare 1 kHz SCHED_FIFO loops, ${floor_s} s before and after"
 "$floor_bin" --seconds "$floor_s" --loops 2 > "$out/floor-before.json"
-runs=(without-1 with-1 with-2 without-2)
+runs=(without-1 with-1 with-2 without-2 attach-1)
 run without-1 without "$(pair_domain 150 159)"
 run with-1 with "$(pair_domain 160 169)"
 run with-2 with "$(pair_domain 170 179)"
 run without-2 without "$(pair_domain 180 189)"
+run_attach attach-1 "$(pair_domain 190 199)"
 "$floor_bin" --seconds "$floor_s" --loops 2 > "$out/floor-after.json"
 
 IFS=$'\t' read -r fb_p fb_m < <(json_fields "$out/floor-before.json" periods misses)
@@ -97,6 +134,7 @@ json_runs=""
 declare -A sum_misses=() sum_steps=()
 for name in "${runs[@]}"; do
   kind=${name%-*}
+  [ "$kind" = attach ] && kind=attach
   line="  $name:"
   for side in master slave; do
     IFS=$'\t' read -r misses ratio steps < <(json_fields "$out/$name/$side/side.json" deadline_misses deadline_miss_ratio steps)
