@@ -6,6 +6,7 @@ set -euo pipefail
 build=${1:-build}
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 source "$here/lib/pair.sh"  # pair_start, pair_wait; stops both sides on Ctrl-C, TERM or an error
+source "$here/lib/monitor.sh"  # monitor_start, monitor_stop
 scenario=${SCENARIO:-deploy/scenarios/case1_free_motion.pbtxt}
 out=out/demo
 domain=$(pair_domain 100 199)  # a domain of its own: other runs on this host do not interfere
@@ -14,6 +15,22 @@ rm -rf "$out"  # before either side starts: nothing writes here yet
 mkdir -p "$out/run"
 echo "demo: slave and master on 127.0.0.1, DDS domain $domain, scenario $scenario"
 common=(--scenario "$scenario" --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1)
+
+# The live page (teleop-monitor, docs/monitor.md) beside the pair, on this host's loopback:
+# port TELEOP_MONITOR_PORT (default 8080), or any free one when that is taken. MONITOR=0: none.
+if [ "${MONITOR:-1}" != 0 ] && [ -x "$build/common/tools/teleop-monitor" ]; then
+  started=0
+  for listen in "127.0.0.1:${TELEOP_MONITOR_PORT:-8080}" 127.0.0.1:0; do
+    if monitor_start "$out/run/monitor.log" "$build/common/tools/teleop-monitor" --domain "$domain" \
+      --peer 127.0.0.1 --interface 127.0.0.1 --listen "$listen"; then started=1; break; fi
+  done
+  if [ $started = 1 ]; then
+    pair_at_exit monitor_stop
+    echo "demo: live page of the run: $MONITOR_URL (teleop-monitor; ssh -L from elsewhere, docs/monitor.md)"
+  else
+    echo "demo: teleop-monitor did not start (see $out/run/monitor.log); running without the live page"
+  fi
+fi
 pair_start slave "$out/run/slave.log" "$build/slave/teleop-slave" "${common[@]}" --out "$out/run/slave"
 pair_start master - "$build/master/teleop-master" "${common[@]}" --out "$out/run/master"
 rc=0

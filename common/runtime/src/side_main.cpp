@@ -10,6 +10,7 @@
 
 #include "teleop/runtime/side.hpp"
 #include "teleop/core/time.hpp"
+#include "teleop/core/validation.hpp"
 
 namespace teleop::runtime {
 namespace {
@@ -76,16 +77,10 @@ int side_main(int argc, char** argv, transport::Side side) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
-  const auto ipv4 = [](const std::string& ip) {
-    unsigned a, b, c, d;
-    char tail;
-    return std::sscanf(ip.c_str(), "%u.%u.%u.%u%c", &a, &b, &c, &d, &tail) == 4 && a <= 255 &&
-           b <= 255 && c <= 255 && d <= 255;
-  };
   for (const auto& [option, list] : {std::pair{"--peer", &o.peers},
                                      std::pair{"--interface", &o.interfaces}}) {
     for (const std::string& ip : *list) {
-      if (!ipv4(ip)) {
+      if (!is_ipv4_address(ip)) {
         std::cerr << "teleop-" << name << ": " << option << " " << ip
                   << ": expected an IPv4 address like 10.0.0.2\n";
         return 2;

@@ -1,0 +1,236 @@
+#!/usr/bin/env bash
+# CTest monitor_live and monitor_browser (issue 12): teleop-monitor on a real Case 1 pair
+# (master and slave as two processes on loopback through the netem shim, paper jitter).
+#
+#   tests/system/monitor_test.sh live|browser BUILD_DIR OUT_DIR
+#
+# Both: the monitor starts first (no pair yet: its frames say "no data"), then the pair; the
+# monitor must see both sides running; kill -9 of the master at about t = 8 s: the monitor shows
+# the master silent and the slave in its safe hold; the master is restarted (it rejoins the
+# slave's session) and the monitor shows both running again; at the end SIGTERM stops the monitor
+# (exit 0) and every point read from it is checked against the slave's recording: the q_s it
+# showed for step k within 0.05 rad of the recorded q_s at step k.
+# live: 5 WebSocket clients that read and 1 that stops reading, for 6 s: each reading client
+#   keeps >= 80 % of the frame rate, and the monitor dropped frames for the stalled one.
+# browser: headless Chromium (Debian's chromium) loads the page, while the pair runs and during
+#   the hold; what the page shows (its #teleop-state and #teleop-history hook) is checked, and
+#   screenshots are written (into MONITOR_SCREENSHOTS=DIR too, e.g. docs/img). Skips (77) when
+#   chromium is not installed (deploy/bootstrap.sh installs it).
+# secured: a shorter run with DDS-Security (deploy/security/make-pki.sh credentials, each side its
+#   own --security-dir): a monitor with the read-only `monitor` identity sees both sides and the
+#   session, its frames agree with the recording; a monitor without credentials, started at the
+#   same time, sees nothing. No kill, no clients.
+# Exit 0 when every check holds, 1 otherwise, 2 on bad usage.
+set -euo pipefail
+kind=${1:?usage: monitor_test.sh live|browser|secured BUILD_DIR OUT_DIR}
+build=$(cd "${2:?usage: monitor_test.sh live|browser|secured BUILD_DIR OUT_DIR}" && pwd)
+out=${3:?usage: monitor_test.sh live|browser|secured BUILD_DIR OUT_DIR}
+me=monitor_$kind
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+case $kind in live|browser|secured) ;; *) echo "$me: expected live, browser or secured, got '$kind'" >&2; exit 2 ;; esac
+chromium_bin=$(command -v chromium || command -v chromium-browser || true)
+if [ "$kind" = browser ] && [ -z "$chromium_bin" ]; then
+  echo "$me: skipped: chromium is not installed (deploy/bootstrap.sh installs Debian's chromium)"
+  exit 77
+fi
+probe=$build/tests/system/teleop-ws-probe
+monitor_bin=$build/common/tools/teleop-monitor
+
+rm -rf "$out"
+mkdir -p "$out/run"
+out=$(cd "$out" && pwd)
+source "$repo/deploy/lib/pair.sh"  # stops the sides on any exit; runs the pair_at_exit commands
+source "$repo/deploy/lib/monitor.sh"  # monitor_start, monitor_stop
+domain=$(pair_domain 150 199)
+duration=26
+# The browser run has Chromium's start and two screenshots before the restart: more time.
+if [ "$kind" = browser ]; then duration=34; fi
+
+fail=0
+exec 3>&1  # the verdicts, also from checks whose output goes into a file
+check() {  # check DESCRIPTION COMMAND...
+  local what=$1
+  shift
+  if "$@"; then echo "$me: ok: $what" >&3; else echo "$me: FAILED: $what" >&2; fail=1; fi
+}
+ge() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && a + 0 >= b + 0) }'; }
+
+if [ "$kind" = secured ]; then
+  bash "$repo/deploy/security/make-pki.sh" "$out/pki" > "$out/pki.log" 2>&1 ||
+    { cat "$out/pki.log" >&2; exit 1; }
+  # The unauthenticated one first (monitor.sh keeps one monitor: its PID by hand).
+  "$monitor_bin" --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1 --listen 127.0.0.1:0 \
+    > "$out/monitor-plain.log" 2>&1 &
+  plain_pid=$!
+  stop_plain() { kill -TERM "$plain_pid" 2>/dev/null || true; wait "$plain_pid" 2>/dev/null || true; }
+  pair_at_exit stop_plain
+  monitor_start "$out/monitor.log" "$monitor_bin" --domain "$domain" --peer 127.0.0.1 \
+    --interface 127.0.0.1 --listen 127.0.0.1:0 --security-dir "$out/pki/hosts/monitor" ||
+    { cat "$out/monitor.log" >&2; exit 1; }
+  pair_at_exit monitor_stop
+  plain_port=
+  for _ in $(seq 1 100); do
+    plain_port=$(sed -n 's|^teleop-monitor: http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$out/monitor-plain.log")
+    [ -n "$plain_port" ] && break
+    sleep 0.1
+  done
+  common=(--scenario "$repo/deploy/scenarios/case1_free_motion.pbtxt" --domain "$domain"
+          --peer 127.0.0.1 --interface 127.0.0.1 --duration 14 --wait-timeout 30)
+  pair_start slave "$out/run/slave.log" "$build/slave/teleop-slave" "${common[@]}" \
+    --security-dir "$out/pki/hosts/slave" --out "$out/run/slave"
+  pair_start master "$out/run/master.log" "$build/master/teleop-master" "${common[@]}" \
+    --security-dir "$out/pki/hosts/master" --out "$out/run/master"
+  check "the secured monitor (identity 'monitor') sees both sides and the session" \
+    "$probe" wait --port "$MONITOR_PORT" --timeout 40 --expect master.data=true \
+    --expect slave.data=true --expect session.scenario=case1_free_motion > "$out/frame-secured.json"
+  "$probe" watch --port "$MONITOR_PORT" --clients 1 --seconds 4 --frames-out "$out/frames.csv" \
+    > "$out/watch.json" || true
+  check "meanwhile the monitor without credentials sees nothing (no session, no data)" \
+    "$probe" wait --port "$plain_port" --timeout 2 --expect session=null --expect master.data=false \
+    --expect slave.data=false > "$out/frame-plain.json"
+  rc=0
+  pair_wait --timeout 90 || rc=$?
+  check "the secured pair ran to its end" test "$rc" -eq 0
+  check "the secured run was secured" grep -q "DDS-Security on" "$out/run/slave.log"
+  monitor_stop
+  check "SIGTERM: the secured monitor exits 0 ($MONITOR_RC)" test "$MONITOR_RC" -eq 0
+  if "$probe" compare --frames "$out/frames.csv" --recording "$out/run/slave/recording.pb" \
+    --tol 0.05 > "$out/compare.json"; then cmp_ok=0; else cmp_ok=1; fi
+  cat "$out/compare.json"
+  check "its q_s against the recording at the same step, within 0.05 rad" test "$cmp_ok" -eq 0
+  [ "$fail" -eq 0 ] && echo "$me: all checks passed"
+  exit "$fail"
+fi
+
+# The monitor, before the pair. Port 0: the kernel picks one; the start-up line names it.
+monitor_start "$out/monitor.log" "$monitor_bin" --domain "$domain" --peer 127.0.0.1 \
+  --interface 127.0.0.1 --listen 127.0.0.1:0 || { cat "$out/monitor.log" >&2; exit 1; }
+pair_at_exit monitor_stop
+port=$MONITOR_PORT
+echo "$me: monitor on port $port (DDS domain $domain), started before the pair"
+check "no pair yet: the frame says no data for both sides" \
+  "$probe" wait --port "$port" --timeout 5 --expect master.data=false --expect slave.data=false \
+  --expect session=null > "$out/frame-nodata.json"
+check "GET / serves the page" bash -c "'$probe' get --port $port --path / | grep -q teleop-state"
+check "an unknown path is 404" bash -c "! '$probe' get --port $port --path /nothing >/dev/null"
+# Bytes that are not HTTP: the monitor closes that connection and serves the next one.
+check "garbage instead of HTTP: that connection closed, the page still served" bash -c "
+  exec 5<>/dev/tcp/127.0.0.1/$port && printf 'NOT HTTP AT ALL\r\n\r\n\001\377' >&5 &&
+  timeout 15 cat <&5 >/dev/null && '$probe' get --port $port --path / | grep -q teleop-state"
+
+common=(--scenario "$repo/deploy/scenarios/case1_free_motion.pbtxt" --domain "$domain"
+        --peer 127.0.0.1 --interface 127.0.0.1 --duration "$duration" --wait-timeout 30)
+pair_start slave "$out/run/slave.log" "$build/slave/teleop-slave" "${common[@]}" --out "$out/run/slave"
+pair_start master "$out/run/master.log" "$build/master/teleop-master" "${common[@]}" --out "$out/run/master"
+check "the monitor sees both sides running (plain mode) and the session" \
+  "$probe" wait --port "$port" --timeout 40 --expect master.data=true --expect slave.data=true \
+  --expect slave.mode=plain --expect session.scenario=case1_free_motion \
+  --expect session.clock_mode=assume_synchronized > "$out/frame-running.json"
+
+frames_csv=()
+devtools=
+if [ "$kind" = browser ]; then
+  # One headless Chromium for the run, on the page, driven through its DevTools port.
+  "$chromium_bin" --headless --no-sandbox --disable-gpu --hide-scrollbars --no-first-run \
+    --user-data-dir="$out/chromium-profile" --window-size=1280,900 \
+    --remote-debugging-address=127.0.0.1 --remote-debugging-port=0 \
+    "http://127.0.0.1:$port/" > "$out/chromium.log" 2>&1 &
+  chromium_pid=$!
+  stop_chromium() { kill -TERM "$chromium_pid" 2>/dev/null || true; wait "$chromium_pid" 2>/dev/null || true; }
+  pair_at_exit stop_chromium
+  for _ in $(seq 1 300); do  # its DevTools line comes once it listens
+    devtools=$(sed -n 's|^DevTools listening on ws://127.0.0.1:\([0-9]*\)/.*|\1|p' "$out/chromium.log")
+    [ -n "$devtools" ] && break
+    sleep 0.1
+  done
+  check "chromium started with a DevTools port ($devtools)" test -n "$devtools"
+fi
+ds="document.getElementById('teleop-state').dataset"
+shoot() {  # shoot NAME CONDITION: once the page shows CONDITION, its hook, state and a screenshot
+  local name=$1 cond=$2
+  check "chromium: the page shows $name ($cond)" \
+    "$probe" page --devtools "$devtools" --timeout 30 --wait-js "$cond" \
+    --js "JSON.stringify($ds)" --screenshot "$out/$name.png" > "$out/$name-state.json"
+  check "chromium: a screenshot of the page ($name.png)" test -s "$out/$name.png"
+  # The hook: the slave's points the page drew, "seq q0 q1" per line, as frames CSV.
+  "$probe" page --devtools "$devtools" \
+    --js "document.getElementById('teleop-history').textContent.split('\\n').join('|')" |
+    tr '|' '\n' | awk 'NF >= 3 { printf "0,0,%s", $1; for (i = 2; i <= NF; ++i) printf ",%s", $i; print ",-,-" }' \
+    > "$out/$name-points.csv" || true
+  frames_csv+=("$out/$name-points.csv")
+}
+
+if [ "$kind" = live ]; then
+  "$probe" watch --port "$port" --clients 5 --stalled 1 --seconds 6 \
+    --frames-out "$out/frames.csv" > "$out/watch.json" || true
+  cat "$out/watch.json"
+  rates=$(grep -o '"reads": true, "frames": [0-9]*, "rate_hz": [0-9.]*' "$out/watch.json" |
+    sed 's/.*"rate_hz": //')
+  n_readers=$(echo "$rates" | grep -c . || true)
+  check "five reading clients got frames" test "$n_readers" -eq 5
+  for r in $rates; do check "a reading client's frame rate $r Hz >= 40 (80 % of 50 Hz)" ge "$r" 40; done
+  dropped=$(sed -n 's/.*"monitor_dropped": \([0-9]*\).*/\1/p' "$out/watch.json")
+  check "the monitor dropped frames for the stalled client ($dropped), not for the others" ge "${dropped:-0}" 1
+  check "every client stayed connected and got well-formed frames" \
+    bash -c "! grep -q '\"ok\": false' '$out/watch.json'"
+  frames_csv+=("$out/frames.csv")
+else
+  shoot monitor-case1 "+$ds.frames > 250 && $ds.modeM == 'plain' && $ds.modeS == 'plain' && $ds.scenario == 'case1_free_motion'"
+fi
+
+# kill -9 of the master at t >= 8 s (session time, from the monitor) and its restart.
+"$probe" wait --port "$port" --timeout 30 --expect master.data=true > /dev/null
+for _ in $(seq 1 300); do
+  t=$("$probe" get --port "$port" | sed -n 's/.*"t_s": \([0-9.]*\).*/\1/p')
+  ge "${t:-0}" 8 && break
+  sleep 0.05
+done
+kill -KILL "${PAIR_PID[master]}"
+wait "${PAIR_PID[master]}" 2>/dev/null || true
+PAIR_RC[master]=137
+echo "$me: master killed (SIGKILL) at t = $t s"
+check "the monitor shows the master silent and the slave holding" \
+  "$probe" wait --port "$port" --timeout 10 --expect master.data=false --expect slave.mode=hold \
+  > "$out/frame-hold.json"
+if [ "$kind" = browser ]; then
+  t_hold=$(sed -n 's/.*"t_s": \([0-9.]*\).*/\1/p' "$out/frame-hold.json" | head -n 1)
+  # Two seconds of the hold on the plots.
+  shoot monitor-hold "$ds.modeS == 'hold' && $ds.modeM == 'no data' && +$ds.tS > ${t_hold:-0} + 2"
+fi
+pair_start master "$out/run/master-restarted.log" "$build/master/teleop-master" "${common[@]}" \
+  --out "$out/run/master-restarted"
+check "the monitor shows the restarted master and the slave out of its hold" \
+  "$probe" wait --port "$port" --timeout 40 --expect master.data=true --expect slave.mode=plain \
+  > "$out/frame-rejoined.json"
+if [ "$kind" = live ]; then
+  "$probe" watch --port "$port" --clients 1 --seconds 3 --frames-out "$out/frames-after.csv" \
+    > "$out/watch-after.json" || true
+  frames_csv+=("$out/frames-after.csv")
+fi
+
+rc=0
+pair_wait --timeout 90 || rc=$?
+check "the slave ran to its end (exit ${PAIR_RC[slave]}) and the restarted master too (${PAIR_RC[master]})" \
+  test "$rc" -eq 0
+monitor_stop
+check "SIGTERM: the monitor exits 0 ($MONITOR_RC)" test "$MONITOR_RC" -eq 0
+check "the monitor said it stopped on SIGTERM" grep -q "stopped (SIGTERM)" "$out/monitor.log"
+
+# What the monitor (and the page) showed against the slave's own recording, step by step.
+cat "${frames_csv[@]}" > "$out/points.csv"
+if "$probe" compare --frames "$out/points.csv" --recording "$out/run/slave/recording.pb" \
+  --tol 0.05 > "$out/compare.json"; then cmp_ok=0; else cmp_ok=1; fi
+cat "$out/compare.json"
+points=$(sed -n 's/.*"points": \([0-9]*\).*/\1/p' "$out/compare.json")
+check "q_s shown vs recorded at the same step: within 0.05 rad at every one of $points points" \
+  test "$cmp_ok" -eq 0
+check "at least 100 points compared" ge "${points:-0}" 100
+
+if [ "$kind" = browser ] && [ -n "${MONITOR_SCREENSHOTS:-}" ]; then
+  mkdir -p "$MONITOR_SCREENSHOTS"
+  cp "$out/monitor-case1.png" "$out/monitor-hold.png" "$MONITOR_SCREENSHOTS/"
+  echo "$me: screenshots copied into $MONITOR_SCREENSHOTS"
+fi
+[ "$fail" -eq 0 ] && echo "$me: all checks passed"
+exit "$fail"
