@@ -21,6 +21,8 @@
 #                                         working directory is HOME/teleop (build/ and deploy/
 #                                         linked to this checkout, out/ its own). Root only.
 #   <!-- doc-test: file PATH -->          (any fence) the block must be PATH's text, exactly
+#   <!-- doc-test: serve HOST:PORT -->    a server: it must answer an HTTP GET / at HOST:PORT
+#                                         with 200 within 30 s; then it is stopped (SIGTERM)
 #
 # Two stand-ins, on PATH for the blocks only: `scp`, which copies HOST:PATH from that host's
 # home directory here (the "hosts" are directories of one machine; no ssh server runs), and
@@ -180,6 +182,31 @@ run_script() {
     exit $rc' _ "$dir" "$script" "$block_timeout" >"$log" 2>&1 </dev/null
 }
 
+# A server block: run in the background until HOST:PORT answers GET / with 200 (bounded), then
+# stopped with the block's process group.
+run_serve() {  # BLOCK LOG HOST:PORT
+  local blk=$1 log=$2 host=${3%:*} port=${3##*:} pid status='' _
+  run_script "$blk" "$log" "$src" &
+  pid=$!
+  for _ in $(seq 60); do
+    if status=$( (exec 3<>"/dev/tcp/$host/$port" &&
+                  printf 'GET / HTTP/1.0\r\nHost: %s\r\n\r\n' "$host" >&3 &&
+                  head -n 1 <&3) 2>/dev/null) && [ -n "$status" ]; then
+      break
+    fi
+    kill -0 "$pid" 2>/dev/null || break
+    sleep 0.5
+  done
+  echo "doc_test: GET http://$host:$port/: ${status:-no answer}" >>"$log.serve"
+  pkill -TERM -f -- "$blk" 2>/dev/null || true
+  # The block's process group: its wrapper is the setsid bash whose arguments name the block.
+  local pg
+  for pg in $(pgrep -f -- "$blk" 2>/dev/null); do kill -TERM -- "-$pg" 2>/dev/null || true; done
+  wait "$pid" 2>/dev/null || true
+  cat "$log.serve" >>"$log"
+  case $status in *" 200"*) return 0 ;; *) return 1 ;; esac
+}
+
 # A two-host block: its sections (`# host A`, `# host B`) as scripts; those before an
 # `afterwards` header run at once, each in its namespace.
 run_hosts() {  # BLOCK LOG
@@ -245,6 +272,8 @@ for meta in "$work"/blocks/*.meta; do
         skipped=$((skipped + 1)); continue
       fi
       run_script "$blk" "$log" "$src" || rc=$? ;;
+    serve)
+      run_serve "$blk" "$log" "${note#serve }" || rc=$? ;;
     hosts)
       if ! need_hosts; then
         echo "$me: skip $what: $ns_state"

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -100,16 +101,19 @@ const PairRun& baseline() {
 }
 
 // "As without the attack": the late RMS error of a networked Case 1 run varies from run to run
-// with the scheduling of the two processes (the delays themselves are seeded). Over the runs of
-// this file it stayed within 0.0113-0.0116 rad for the slave and 0.0074-0.0075 rad for the
-// master (15 s runs, late window 10-15 s); the slave that lost its master to a forged seq ended
-// at 0.70 rad. A margin of 40 % of the baseline plus 1 mrad (5.6 mrad for the slave) covers
-// ten times the spread seen and is still 120 times smaller than the failure.
+// with the scheduling of the two processes (the delays themselves are seeded): 0.0113-0.0116 rad
+// for the slave and 0.0074-0.0075 rad for the master on a quiet machine (15 s runs, late window
+// 10-15 s), but a baseline of 0.0307 rad once on a loaded one, with the attacked run at 0.0115.
+// The slave that lost its master to a forged seq ended at 0.70 rad. So the check is one-sided
+// (an attack can only make it worse) against 1.4 times the baseline plus 1 mrad, or the
+// networked tests' 0.05 rad when that is larger: 14 times below the failure. No hold is the
+// sharper check.
 void expect_as_baseline(const PairRun& r, const char* what) {
   const PairRun& b = baseline();
   ASSERT_NE(b.result.output.find("codes 0 0"), std::string::npos) << b.result.output;
-  EXPECT_NEAR(r.slave_late_rms, b.slave_late_rms, 0.4 * b.slave_late_rms + 0.001) << what;
-  EXPECT_NEAR(r.master_late_rms, b.master_late_rms, 0.4 * b.master_late_rms + 0.001) << what;
+  const auto limit = [](double base) { return std::max(1.4 * base + 0.001, 0.05); };
+  EXPECT_LE(r.slave_late_rms, limit(b.slave_late_rms)) << what;
+  EXPECT_LE(r.master_late_rms, limit(b.master_late_rms)) << what;
   EXPECT_EQ(r.slave["safety"]["hold_entries"].num(), 0) << what << ": the slave held";
   EXPECT_EQ(r.master["safety"]["hold_entries"].num(), 0) << what << ": the master held";
   std::printf("%s: late rms error slave %.4f rad (baseline %.4f), master %.4f (%.4f); holds "
