@@ -252,14 +252,15 @@ int run_dof(const SideOptions& o) {
   report.holds_ended = tick.holds_ended();
   report.rss_start_kb = rss_start_kb;
   std::ofstream((fs::path(o.out_dir) / "side.json").string()) << side_json(report);
-  if (!o.quiet) std::fprintf(stderr, "%s\n", last_line(report, m, live.k.load()).c_str());
-  // Printed with --quiet too: it is a warning, not the status line.
+  // Printed with --quiet too: it is a warning, not the status line. Before the last line, which
+  // says how the run ended and is what a reader (and the tests) take as the run's summary.
   const std::string late = metrics::deadline_warning(
       report.steps_run > 0
           ? static_cast<double>(report.deadline_misses) / static_cast<double>(report.steps_run)
           : NAN,
       metrics::rt_floor());
   if (!late.empty()) std::fprintf(stderr, "%s: warning: %s\n", name, late.c_str());
+  if (!o.quiet) std::fprintf(stderr, "%s\n", last_line(report, m, live.k.load()).c_str());
   return o.stop->load() ? 130 : 0;
 }
 
