@@ -130,6 +130,42 @@ TEST(Supervisor, LeavesTheHoldSmoothlyAndOnlyAfterFreshDataPersists) {
   EXPECT_EQ(l.tau, l.out.F) << "the slew has caught up: plain control again";
 }
 
+// Back in normal mode the slew must end, even against a controller whose torque moves faster than
+// max_torque_step_nm per step: a fixed 0.2 N m per step trailed such a torque for ever, and that
+// lag in the loop made a pair that resumed after a restart oscillate and diverge (seen in
+// Faults.KillMinus9MasterThenRestartIt: torques growing as 0.2 N m-per-step ramps to 1e56 N m).
+TEST(Supervisor, TheSlewEndsSoonAfterTheRampEvenAgainstAFastTorque) {
+  SafetyParams sp;
+  sp.watchdog_age_s = 1.0;
+  Loop l(sp);
+  int k = 0;
+  for (; k < 3000; ++k) l.step(k * l.h, Vec<2>(0.5, 0.5), 0.4);
+  for (int j = 0; j < 3000; ++j, ++k) l.step(k * l.h, Vec<2>(0.5, 0.5), 2.0);
+  ASSERT_EQ(l.sup.mode(), SafetyMode::kHold);
+  // The master comes back jumping between two far positions every 40 ms: the AFTC's torque
+  // changes by far more than 0.2 N m at each jump.
+  int normal_at = -1, caught_up_at = -1;
+  double max_jump = 0.0;
+  Vec<2> prev_F = Vec<2>::Zero();
+  for (int j = 0; j < 3000; ++j, ++k) {
+    const Vec<2> qm = (j / 40) % 2 == 0 ? Vec<2>(1.2, -0.4) : Vec<2>(-0.6, 0.8);
+    l.step(k * l.h, qm, 0.4);
+    if (j > 0) max_jump = std::max(max_jump, (l.out.F - prev_F).cwiseAbs().maxCoeff());
+    prev_F = l.out.F;
+    if (normal_at < 0 && l.sup.mode() == SafetyMode::kNormal && j > 0) normal_at = j;
+    if (normal_at >= 0 && caught_up_at < 0 && l.tau == l.out.F) caught_up_at = j;
+  }
+  std::printf("fast torque: the controller's largest step %.1f N m; normal after %d steps, the "
+              "slew caught up %d steps later\n",
+              max_jump, normal_at, caught_up_at - normal_at);
+  ASSERT_GT(max_jump, 10.0 * sp.max_torque_step_nm) << "not the fast torque this test needs";
+  ASSERT_GE(normal_at, 0);
+  ASSERT_GE(caught_up_at, 0) << "the slew never ended";
+  EXPECT_LE(caught_up_at - normal_at, 200) << "0.2 s after the ramp at most";
+  EXPECT_EQ(l.tau, l.out.F) << "plain control at the end";
+  EXPECT_LE(l.plant.q().cwiseAbs().maxCoeff(), 3.0) << "bounded";
+}
+
 TEST(Supervisor, DdsPeerLostHoldsEvenWithYoungData) {
   Loop l;
   for (int k = 0; k < 100; ++k) l.step(k * l.h, Vec<2>(0.5, 0.5), 0.1, /*peer_lost=*/k >= 50);

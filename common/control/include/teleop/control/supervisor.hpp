@@ -126,7 +126,7 @@ class Supervisor {
     mode_ = SafetyMode::kNormal;
     first_ = true;
     slewing_ = false;
-    fresh_steps_ = ramp_k_ = 0;
+    fresh_steps_ = ramp_k_ = slew_normal_k_ = 0;
     prev_tau_.setZero();
     q_hold_.setZero();
     flags_ = 0;
@@ -181,12 +181,22 @@ class Supervisor {
       tau = target;  // nothing acted before: no step to limit
       first_ = false;
     } else if (slewing_ || mode_ != SafetyMode::kNormal) {
-      const VecN d = (target - prev_tau_).cwiseMax(-p_.max_torque_step_nm)
-                         .cwiseMin(p_.max_torque_step_nm);
-      tau = prev_tau_ + d;
-      // Done once the torque has caught up with the controller's in normal mode.
-      slewing_ = mode_ != SafetyMode::kNormal ||
-                 (target - tau).cwiseAbs().maxCoeff() > p_.max_torque_step_nm;
+      // Entering and leaving the hold: max_torque_step_nm per step. Back in normal mode the
+      // allowed step grows by max_torque_step_nm every step until the torque has caught up: a
+      // fixed limit can trail a controller whose torque moves faster than it for ever, and a
+      // rate limit in the loop is a lag that made a resumed pair oscillate and diverge.
+      const bool normal = mode_ == SafetyMode::kNormal;
+      const double step =
+          p_.max_torque_step_nm * (normal ? 1.0 + static_cast<double>(slew_normal_k_) : 1.0);
+      slew_normal_k_ = normal ? slew_normal_k_ + 1 : 0;
+      const VecN d = target - prev_tau_;
+      if (normal && d.cwiseAbs().maxCoeff() <= step) {
+        tau = target;  // caught up: plain control from the next step on
+        slewing_ = false;
+      } else {
+        tau = prev_tau_ + d.cwiseMax(-step).cwiseMin(step);
+        slewing_ = true;
+      }
     } else {
       tau = target;
     }
@@ -273,6 +283,7 @@ class Supervisor {
   SafetyMode mode_ = SafetyMode::kNormal;
   bool first_ = true, slewing_ = false;
   std::int64_t fresh_steps_ = 0, ramp_k_ = 0;
+  std::int64_t slew_normal_k_ = 0;  // steps of the slew in normal mode
   VecN prev_tau_ = VecN::Zero(), q_hold_ = VecN::Zero();
   std::uint8_t flags_ = 0;
   SafetyCounters counters_;
