@@ -92,7 +92,9 @@ class ShimCore {
                    const frtps::Locator_t& remote) {
     const RtpsInfo info = inspect_rtps(data, size);
     const bool in_scope = opt_.scope == Scope::kAll || info.user_data;
-    if (!in_scope || size > opt_.slot_bytes) {
+    const bool before_epoch =
+        opt_.epoch_mode == EpochMode::kExplicit && !epoch_set_.load(std::memory_order_acquire);
+    if (!in_scope || size > opt_.slot_bytes || before_epoch) {
       if (size > opt_.slot_bytes) oversize_.fetch_add(1, std::memory_order_relaxed);
       passed_.fetch_add(1, std::memory_order_relaxed);
       next->OnDataReceived(data, size, local, remote);

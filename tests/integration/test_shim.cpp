@@ -382,5 +382,38 @@ TEST(Shim, ScopeAllDelaysDiscoveryToo) {
   EXPECT_GE(match_s, 0.25);         // the receiver heard the sender 0.25 s late at least
 }
 
+// EpochMode::kExplicit (what the sides use): until set_epoch() nothing is delayed, so the session
+// handshake is not part of the run's link model; from set_epoch() on the model applies as always.
+TEST(Shim, ExplicitEpochDelaysNothingBeforeItIsSet) {
+  ShimOptions o = options(constant(0.3));
+  o.epoch_mode = EpochMode::kExplicit;
+  Shim shim(o);
+  DdsPair pair(domain_for(11), topic_name("epoch"), &shim);
+  ASSERT_TRUE(pair.wait_matched(std::chrono::seconds(10)));
+  constexpr std::uint64_t kEach = 300;
+  pair.publish_paced(kEach, kPeriod);
+  // Explicit waits for 95 % (a BEST_EFFORT reader may lose one on a loaded machine).
+  constexpr std::size_t kEnough = kEach * 95 / 100;
+  ASSERT_TRUE(pair.wait_received(std::chrono::seconds(3), [](size_t n) { return n >= kEnough; }));
+  const ShimStats before = shim.stats();
+  EXPECT_EQ(before.user_datagrams, 0u) << "no datagram went through the model before the epoch";
+  EXPECT_GE(before.passed_through, kEach);
+  shim.set_epoch(std::chrono::steady_clock::now());
+  pair.publish_paced(kEach, kPeriod);
+  const std::size_t first = pair.received().size();
+  ASSERT_TRUE(pair.wait_received(std::chrono::seconds(5),
+                                 [&](size_t n) { return n >= first + kEnough; }));
+  std::vector<double> early_ms, late_ms;
+  for (const Received& r : pair.received())  // RTPS sequence numbers count from 1
+    (r.writer_sn <= kEach ? early_ms : late_ms)
+        .push_back(static_cast<double>(r.t_recv_ns - r.t_send_ns) * 1e-6);
+  EXPECT_LE(percentile(early_ms, 0.5), 50.0) << "delayed before the epoch";
+  EXPECT_NEAR(percentile(late_ms, 0.5), 300.0, 2.0) << "not delayed after it";
+  EXPECT_GE(shim.stats().user_datagrams, kEach);
+  std::printf("explicit epoch: before it p50 %.2f ms (n = %zu), after it p50 %.2f ms (n = %zu)\n",
+              percentile(early_ms, 0.5), early_ms.size(), percentile(late_ms, 0.5),
+              late_ms.size());
+}
+
 }  // namespace
 }  // namespace teleop::netem

@@ -198,6 +198,29 @@ TEST(Networked, SecuredPairRunsCase1AndMissingCredentialsExitTwo) {
 // receive as null. A constant 0.7 s each way: the first status line (within 0.5 s of the start)
 // falls before the first sample. (Longer, the session handshake, delayed too, would miss the
 // master's start time of now + 1 s.)
+// A forward delay longer than the start's 1 s lead: the handshake is not part of the run's link
+// model (the shim delays nothing before the common start), so the master's proposed start reaches
+// the slave in time and both sides run from step 0; the slave used to "rejoin" at t = 1.0 s. The
+// delay itself applies from the start on.
+TEST(Networked, AForwardDelayLongerThanTheStartLeadStillStartsBothAtStepZero) {
+  // run_pair empties its own directory: the network file lives beside it.
+  const fs::path net = teleop::testing::fresh_dir("networked", "long-delay-net") / "constant.pbtxt";
+  std::ofstream(net) << "network {\n  forward { constant { delay_s: 1.5 } }\n"
+                        "  backward { constant { delay_s: 0.2 } }\n  channel: PACKET\n}\n";
+  const CommandResult r = run_pair("long-delay", domain(6), "--network " + net.string() +
+                                   " --duration 3", "--network " + net.string() + " --duration 3");
+  ASSERT_NE(r.output.find("exit-codes 0 0"), std::string::npos) << r.output;
+  for (const char* side : {"master", "slave"}) {
+    const Json j = side_json("long-delay", side);
+    EXPECT_EQ(j["first_step"].num(), 0) << side << " joined late";
+    EXPECT_EQ(j["steps"].num(), 3000) << side;
+  }
+  const Json ms = teleop::json::read_json_file((kOut / "long-delay/slave/metrics.json").string());
+  const Json mm = teleop::json::read_json_file((kOut / "long-delay/master/metrics.json").string());
+  EXPECT_NEAR(ms["delay_fwd_ms"]["p50"].num(), 1500.0, 5.0);
+  EXPECT_NEAR(mm["delay_bwd_ms"]["p50"].num(), 200.0, 5.0);
+}
+
 TEST(Networked, FiguresWithoutDataAreNotZero) {
   const fs::path dir = teleop::testing::fresh_dir("networked", "no-data");
   const fs::path net = dir / "constant.pbtxt";

@@ -26,6 +26,10 @@ transport::EndpointOptions endpoint_options(const SideOptions& o, int dof) {
   eo.interfaces = o.interfaces;
   eo.shim.link = in_dir.link;
   eo.shim.scope = in_dir.all_traffic ? netem::Scope::kAll : netem::Scope::kUserData;
+  // The link model starts at the session's common start (establish_session sets the epoch): the
+  // handshake before it is not delayed, or a forward delay longer than the start's lead would
+  // bring the master's proposed start to the slave after it had passed.
+  eo.shim.epoch_mode = netem::EpochMode::kExplicit;
   eo.limits.dof = static_cast<std::uint32_t>(dof);
   eo.clock.mode = o.clock_mode;
   eo.inject_clock_offset_ns = o.inject_clock_offset_ns;
@@ -52,6 +56,14 @@ transport::SessionDigest session_digest(const SideOptions& o, int dof) {
 }
 
 namespace {
+
+// t = 0 of the incoming link's model is the common start, as in teleop-sim (steady_clock is
+// CLOCK_MONOTONIC on Linux); the shim delays nothing before this is called (EpochMode::kExplicit).
+std::int64_t set_link_epoch(transport::Endpoint& ep, std::int64_t start_rt) {
+  const std::int64_t start_mono = mono_ns() + (start_rt - ep.clock().now_ns());
+  ep.shim().set_epoch(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(start_mono)));
+  return start_mono;
+}
 
 SessionPlan leave(int code) {
   SessionPlan p;
@@ -131,6 +143,9 @@ SessionPlan establish_session(transport::Endpoint& ep, transport::SessionDigest&
     ep.flush_session(std::chrono::seconds(3));  // let the other side see why
     return leave(2);
   }
+  // A restarted side knows the survivor's start already: its link model runs from that start
+  // before the survivor's samples are let in, so none of them reaches the loop undelayed.
+  if (peer->start_unix_ns > 0) set_link_epoch(ep, peer->start_unix_ns);
   // From here on only this participant's state writer is heard (DESIGN.md section 6).
   ep.pin_peer(*peer);
   if (!ep.wait_matched(timeout, *o.stop)) {
@@ -172,7 +187,7 @@ SessionPlan establish_session(transport::Endpoint& ep, transport::SessionDigest&
   plan.peer = *peer;
   mine.start_unix_ns = plan.start_rt;
   ep.update_session(mine);
-  plan.start_mono = mono_ns() + (plan.start_rt - ep.clock().now_ns());
+  plan.start_mono = set_link_epoch(ep, plan.start_rt);
   ep.set_session_clock(plan.start_mono, period_ns);
   // Joining late: the first step far enough ahead to set up the threads and lock the memory
   // (0.5 s).
@@ -187,10 +202,6 @@ SessionPlan establish_session(transport::Endpoint& ep, transport::SessionDigest&
                  peer->side.c_str(), static_cast<double>(mono_ns() - plan.start_mono) * 1e-9);
     return leave(1);
   }
-  // t = 0 of the incoming link's model is the common start, as in teleop-sim (steady_clock is
-  // CLOCK_MONOTONIC on Linux).
-  ep.shim().set_epoch(
-      std::chrono::steady_clock::time_point(std::chrono::nanoseconds(plan.start_mono)));
   if (!o.quiet && plan.rejoin())
     std::fprintf(stderr, "%s: rejoining the %s's running session at t = %.3f s of %.1f s\n", name,
                  peer->side.c_str(), static_cast<double>(plan.k_first) * h,

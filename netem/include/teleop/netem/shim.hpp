@@ -26,9 +26,16 @@ namespace teleop::netem {
 /// Which datagrams the shim delays. Everything else passes through at once.
 enum class Scope { kUserData, kAll };
 
+/// What sets t = 0 of the link model. kFirstDatagram: the first datagram in the scope (as sample 0
+/// is t = 0 in teleop-sim). kExplicit: only Shim::set_epoch(); until it is called, datagrams in the
+/// scope pass at once, undelayed and unlogged (counted in passed_through): the model describes a
+/// session from its start, and the handshake that agrees on that start is not part of it.
+enum class EpochMode { kFirstDatagram, kExplicit };
+
 struct ShimOptions {
   LinkConfig link;
   Scope scope = Scope::kUserData;
+  EpochMode epoch_mode = EpochMode::kFirstDatagram;
   std::size_t slot_bytes = 2048;       ///< largest datagram held; larger ones pass (counted)
   std::size_t slots = 8192;            ///< datagrams in flight at most (> 4 s at 1 kHz)
   std::size_t log_capacity = 1 << 16;  ///< ground-truth records kept until drained
@@ -56,7 +63,7 @@ struct GroundTruth {
 /// Counters (monotonic) and the release-lateness histogram.
 struct ShimStats {
   std::uint64_t user_datagrams = 0;  ///< datagrams in the scope (each gets a model decision)
-  std::uint64_t passed_through = 0;  ///< outside the scope, or oversize
+  std::uint64_t passed_through = 0;  ///< outside the scope, oversize, or before the epoch (kExplicit)
   std::uint64_t oversize = 0;
   std::uint64_t dropped = 0;  ///< by the model (loss, outage, trace)
   std::uint64_t dropped_queue_full = 0;
@@ -94,9 +101,11 @@ class Shim {
   std::size_t drain(GroundTruth* out, std::size_t max) noexcept;
   ShimStats stats() const noexcept;
   /// t = 0 of the Link model and of the ground-truth times (steady clock): the arrival of the
-  /// first user datagram (teleop-sim's sample 0 is t = 0 too). Meaningless before that.
+  /// first user datagram (teleop-sim's sample 0 is t = 0 too) or what set_epoch() set (see
+  /// EpochMode). Meaningless before that.
   std::chrono::steady_clock::time_point epoch() const noexcept;
   /// Sets t = 0 explicitly (e.g. the run's common start); earlier datagrams get negative times.
+  /// Under EpochMode::kExplicit, the shim delays nothing until this is called.
   void set_epoch(std::chrono::steady_clock::time_point t);
 
  private:
