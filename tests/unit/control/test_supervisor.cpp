@@ -52,6 +52,15 @@ struct Loop {
   }
 };
 
+// 3 s tracking a master at (0.5, 0.5), then 3 s of its samples 2 s old (past a 1 s watchdog):
+// the slave holds. Returns the next step index.
+int track_then_hold(Loop& l) {
+  int k = 0;
+  for (; k < 3000; ++k) l.step(k * l.h, Vec<2>(0.5, 0.5), 0.4);
+  for (int j = 0; j < 3000; ++j, ++k) l.step(k * l.h, Vec<2>(0.5, 0.5), 2.0);
+  return k;
+}
+
 TEST(Supervisor, FreshDataLeavesTheControllerUntouched) {
   Loop l;
   SideController<2> ref;
@@ -102,9 +111,7 @@ TEST(Supervisor, LeavesTheHoldSmoothlyAndOnlyAfterFreshDataPersists) {
   SafetyParams sp;
   sp.watchdog_age_s = 1.0;
   Loop l(sp);
-  int k = 0;
-  for (; k < 3000; ++k) l.step(k * l.h, Vec<2>(0.5, 0.5), 0.4);
-  for (int j = 0; j < 3000; ++j, ++k) l.step(k * l.h, Vec<2>(0.5, 0.5), 2.0);
+  int k = track_then_hold(l);
   ASSERT_EQ(l.sup.mode(), SafetyMode::kHold);
   // One fresh sample among stale ones is not enough to leave.
   l.step(k * l.h, Vec<2>(0.5, 0.5), 0.4), ++k;
@@ -138,9 +145,7 @@ TEST(Supervisor, TheSlewEndsSoonAfterTheRampEvenAgainstAFastTorque) {
   SafetyParams sp;
   sp.watchdog_age_s = 1.0;
   Loop l(sp);
-  int k = 0;
-  for (; k < 3000; ++k) l.step(k * l.h, Vec<2>(0.5, 0.5), 0.4);
-  for (int j = 0; j < 3000; ++j, ++k) l.step(k * l.h, Vec<2>(0.5, 0.5), 2.0);
+  int k = track_then_hold(l);
   ASSERT_EQ(l.sup.mode(), SafetyMode::kHold);
   // The master comes back jumping between two far positions every 40 ms: the AFTC's torque
   // changes by far more than 0.2 N m at each jump.
