@@ -114,10 +114,15 @@ check "no pair yet: the frame says no data for both sides" \
   --expect session=null > "$out/frame-nodata.json"
 check "GET / serves the page" bash -c "'$probe' get --port $port --path / | grep -q teleop-state"
 check "an unknown path is 404" bash -c "! '$probe' get --port $port --path /nothing >/dev/null"
-# Bytes that are not HTTP: the monitor closes that connection and serves the next one.
+# Bytes that are not HTTP: the monitor closes that connection and serves the next one. It may
+# close before it has read all of them: then the write fails (EPIPE, SIGPIPE ignored) or the read
+# ends in a reset; either is a closed connection. Only a read still waiting after 15 s is not.
 check "garbage instead of HTTP: that connection closed, the page still served" bash -c "
-  exec 5<>/dev/tcp/127.0.0.1/$port && printf 'NOT HTTP AT ALL\r\n\r\n\001\377' >&5 &&
-  timeout 15 cat <&5 >/dev/null && '$probe' get --port $port --path / | grep -q teleop-state"
+  trap '' PIPE
+  exec 5<>/dev/tcp/127.0.0.1/$port || exit 1
+  printf 'NOT HTTP AT ALL\r\n\r\n\001\377' >&5 2>/dev/null
+  timeout 15 cat <&5 >/dev/null 2>&1; [ \$? -ne 124 ] || exit 1
+  '$probe' get --port $port --path / | grep -q teleop-state"
 
 common=(--scenario "$repo/deploy/scenarios/case1_free_motion.pbtxt" --domain "$domain"
         --peer 127.0.0.1 --interface 127.0.0.1 --duration "$duration" --wait-timeout 30)
