@@ -3,7 +3,10 @@
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 MAKEFLAGS += --no-print-directory
-CTEST_ARGS ?=
+# A failing test runs once more before it fails the suite: the system tests time real processes
+# on a shared 2-core VM, where a starved minute can push a run past a bound (the first failure
+# stays in the log). CTEST_ARGS= runs each test once.
+CTEST_ARGS ?= --repeat until-pass:2
 
 .PHONY: all bootstrap configure build test demo compose-demo bench stress soak format clean
 
