@@ -190,9 +190,70 @@ TEST(ScenarioErrors, SyntaxErrorHasLineAndColumn) {
 }
 
 TEST(ScenarioErrors, UnknownFieldIsNamed) {
+  // At the name itself (column 14), not at the ':' after it where the parser noticed.
   const std::string w = error_text(compose("", "", "simulation { duration: 3 }"));
-  EXPECT_NE(w.find("line 15:22"), std::string::npos) << w;
-  EXPECT_NE(w.find("duration"), std::string::npos) << w;
+  EXPECT_NE(w.find("test.pbtxt: line 15:14: Message type \"teleop.config.pb.Simulation\" has no "
+                   "field named \"duration\""),
+            std::string::npos)
+      << w;
+}
+
+// The parser reports a bad value only at the token after it, here the "}" of the next line: the
+// problem is reported on the value's own line and column.
+TEST(ScenarioErrors, ABadValueIsReportedWhereItIs) {
+  // Line 15 of kBase is @T@.
+  const std::string w = error_text(compose("", "", "network {\n  channel: PAKET\n}"));
+  EXPECT_NE(w.find("test.pbtxt: line 16:12: Unknown enumeration value of \"PAKET\" for field "
+                   "\"channel\"; did you mean \"PACKET\"?"),
+            std::string::npos)
+      << w;
+  const std::string b = error_text(compose("", "", "network {\n  shared_noise: maybe\n}"));
+  EXPECT_NE(b.find("test.pbtxt: line 16:17: Invalid value for boolean field \"shared_noise\""),
+            std::string::npos)
+      << b;
+  const std::string d = error_text(compose("", "", "network {\n  channel: PAPER\n  channel: PACKET\n}"));
+  EXPECT_NE(d.find("test.pbtxt: line 17:3: Non-repeated field \"channel\" is specified multiple "
+                   "times."),
+            std::string::npos)
+      << d;
+}
+
+// A missing or an extra "}" is said to be one, at the brace, not as the parser's "has no field
+// named" for the field it then meets in the wrong block.
+TEST(ScenarioErrors, UnbalancedBracesAreSaidToBe) {
+  struct Case {
+    std::string t, expect;
+  };
+  const std::vector<Case> cases = {
+      // forward's "}" missing: backward is read inside forward.
+      {"network {\n  forward { seed: 1\n  backward { seed: 2 }\n}",
+       "test.pbtxt: line 16:11: `forward {` is never closed (unbalanced braces: 1 more `{` than "
+       "`}`), so `backward` on line 17:3 was read as a field of it"},
+      // The last "}" missing: the file ends inside the block.
+      {"metrics { late_from_s: 10",
+       "test.pbtxt: line 15:9: `metrics {` is never closed (unbalanced braces: 1 more `{` than "
+       "`}`): the file ends inside it"},
+      // One "}" too many at the end: it closes nothing.
+      {"metrics { late_from_s: 10 } }",
+       "test.pbtxt: line 15:29: this `}` closes no block (unbalanced braces: 1 more `}` than `{`)"},
+      // One "}" too many inside: network is closed before backward.
+      {"network {\n  forward { seed: 1 } }\n  backward { seed: 2 }\n}",
+       "test.pbtxt: line 16:23: this `}` closes `network {` of line 15 (unbalanced braces: 1 more "
+       "`}` than `{`), so `backward` on line 17:3 is outside it"},
+  };
+  for (const Case& c : cases) {
+    const std::string w = error_text(compose("", "", c.t));
+    EXPECT_NE(w.find(c.expect), std::string::npos) << "for " << c.t << "\ngot: " << w;
+    EXPECT_EQ(w.find("has no field named"), std::string::npos) << w;
+    EXPECT_EQ(std::count(w.begin(), w.end(), '\n'), 0) << "one line: " << w;
+  }
+  // Braces in a comment or a string do not count; a typo with balanced braces stays a typo.
+  const std::string w =
+      error_text(compose("", "", "# a { here\nnetwork { forward { trace_file: \"{\" sed: 1 } }"));
+  EXPECT_NE(w.find("line 16:37: Message type \"teleop.config.pb.Link\" has no field named \"sed\""),
+            std::string::npos)
+      << w;
+  EXPECT_EQ(w.find("unbalanced"), std::string::npos) << w;
 }
 
 TEST(ScenarioErrors, EachConstraintOfSection12) {
