@@ -45,6 +45,22 @@ int main(int argc, char** argv) {
       std::cout << teleop::control::bounds_to_json(r);
     } else {
       const teleop::control::TimeBounds& t = r.overall;
+      constexpr auto kUse =
+          static_cast<std::size_t>(teleop::control::Reading::kLiteral48Corrected52);
+      // What the lines are and which one to use, so that the table reads without the docs.
+      std::printf(
+          "Settling-time upper bounds of the AFTC for %s (docs/controller.md#settling-time-bounds):\n"
+          "T = max over master and slave of T1 (reaching phase, eq. 48) + T2 (sliding phase, eq. "
+          "52).\n"
+          "Use T %s = %.4f s (marked below): the paper's (48) and (52), (52)'s negative term "
+          "corrected.\n"
+          "The rest are its parts and the other readings: literal = as printed ((52) is no bound "
+          "when a term is negative);\n"
+          "corrected, re-derived = our two fixes of (52), re-derived the tighter; "
+          "Lemma-2-consistent doubles (48)'s second\n"
+          "term; exact T(x0) = the sliding time from |e| = x0, literal (53) the paper's estimate "
+          "of it: neither bounds T.\n\n",
+          sc.name.c_str(), teleop::control::kReadingNames[kUse], t.t_total_s[kUse]);
       std::printf("lambda_max(M0): master %.6f, slave %.6f kg m^2\n", lm, ls);
       std::printf("chi3 %.6f  chi4 %.6f  beta0_min %.3f\n", r.reaching.chi3, r.reaching.chi4,
                   r.reaching.beta0_min);
@@ -55,8 +71,8 @@ int main(int argc, char** argv) {
       std::printf("         corrected %.6f s   re-derived %.6f s\n", t.t2_corrected.sum_s(),
                   t.t2_rederived.sum_s());
       for (size_t k = 0; k < teleop::control::kNumReadings; ++k) {
-        std::printf("T = max_i(T1i + T2i), %-26s %.4f s\n", teleop::control::kReadingNames[k],
-                    t.t_total_s[k]);
+        std::printf("T = max_i(T1i + T2i), %-26s %.4f s%s\n", teleop::control::kReadingNames[k],
+                    t.t_total_s[k], k == kUse ? "   <- use this" : "");
       }
       for (size_t k = 0; k < teleop::control::kNumX0; ++k) {
         std::printf("exact T(x0 = %-4s) %.6f s   literal (53) %.6f s\n",

@@ -254,6 +254,22 @@ TEST(Metrics, AnEmptyLateWindowIsNullAndNaNotZero) {
   }
 }
 
+// The table says what its lines are and which total to use, before the lines themselves.
+TEST(Bounds, TheTableSaysWhatItIsAndWhichTotalToUse) {
+  const CommandResult r = run_shell(std::string(TELEOP_BOUNDS_BIN) + " --scenario " + kScenarios +
+                                    "case1_free_motion.pbtxt");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.rfind("Settling-time upper bounds of the AFTC for case1_free_motion", 0), 0u)
+      << r.output;
+  EXPECT_NE(r.output.find("Use T literal48+corrected52 = 69.2577 s"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("T = max_i(T1i + T2i), literal48+corrected52      69.2577 s   <- use "
+                          "this\n"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("<- use"), r.output.rfind("<- use")) << "one line marked";
+}
+
 TEST(Bounds, JsonHasTheSpecValuesForTheDefaults) {
   const CommandResult r = run_shell(std::string(TELEOP_BOUNDS_BIN) + " --scenario " + kScenarios +
                                     "case1_free_motion.pbtxt --json");
