@@ -201,28 +201,37 @@ Figure per_run_row_figure(const std::vector<RunInput>& runs, std::string file, s
 }
 
 // The two delays of the sample in use, never under one name: its age at use (t - t_send, the
-// paper's ΔT(t), solid) and its transport delay (t_recv - t_send, thin dashed; optional columns,
-// drawn when every run has them). Under the paper channel they coincide. Both are nan before the
-// first sample, so the plot stays empty there.
+// paper's ΔT(t)) and its transport delay (t_recv - t_send; optional columns, drawn when every run
+// has them). Under the paper channel they coincide, and the age never falls below the delay, so
+// one line would hide the other: the age is a wide, half-transparent line drawn first, the
+// transport delay a thin dashed line in a darker shade of the same colour on top of it, both
+// visible where they coincide. Without the transport delay the ages are plain solid lines. Both
+// are nan before the first sample, so the plot stays empty there.
 // A run whose delays hold no number at all has no ground truth (under DDS-Security's full
 // protection the shim cannot read the samples): its panel draws the receivers' estimates
 // (optional columns delay_est_fwd, delay_est_bwd) instead, and the caption says why.
 Figure delays_figure(const std::vector<RunInput>& runs, const std::vector<Trajectory>& trs,
                      bool with_transport) {
+  // gnuplot's #AARRGGBB: AA is the transparency, 0x80 half.
+  const char* age_fwd = with_transport ? "lw 5 lc rgb '#800072B2'" : "lw 1.5 lc rgb '#0072B2'";
+  const char* age_bwd = with_transport ? "lw 5 lc rgb '#80D55E00'" : "lw 1.5 lc rgb '#D55E00'";
   std::vector<Curve> curves = {
-      {0, "", "age_fwd", "fwd (master to slave): age at use", false, "lw 1.5 lc rgb '#0072B2'"},
-      {0, "", "age_bwd", "bwd (slave to master): age at use", false, "lw 1.5 lc rgb '#D55E00'"}};
+      {0, "", "age_fwd", "fwd (master to slave): age at use", false, age_fwd},
+      {0, "", "age_bwd", "bwd (slave to master): age at use", false, age_bwd}};
   if (with_transport) {
     curves.push_back(
-        {0, "", "delay_fwd", "fwd: transport delay", false, "lw 1 dt 2 lc rgb '#56B4E9'"});
+        {0, "", "delay_fwd", "fwd: transport delay", false, "lw 1.5 dt 2 lc rgb '#00304D'"});
     curves.push_back(
-        {0, "", "delay_bwd", "bwd: transport delay", false, "lw 1 dt 2 lc rgb '#E69F00'"});
+        {0, "", "delay_bwd", "bwd: transport delay", false, "lw 1.5 dt 2 lc rgb '#6B2F00'"});
   }
   const std::vector<Curve> estimates = {
       {0, "", "delay_est_fwd", "fwd: estimated delay", false, "lw 1.5 lc rgb '#0072B2'"},
       {0, "", "delay_est_bwd", "bwd: estimated delay", false, "lw 1.5 lc rgb '#D55E00'"}};
   Figure fig =
-      per_run_row_figure(runs, "delays.png", "Delays: age at use (solid), transport (dashed)",
+      per_run_row_figure(runs, "delays.png",
+                         with_transport ? "Delays: age at use (wide, light), transport delay "
+                                          "(dashed, dark, on top)"
+                                        : "Delays: age at use",
                          "delay [s]", "delays", curves);
   std::string missing;
   bool estimated = false;

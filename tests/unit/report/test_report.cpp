@@ -125,6 +125,8 @@ double synthetic_value(const std::string& c, double t, bool operator_torque) {
   if (c == "dTs") return 0.3 + 0.2 * std::sin(3.0 * t);
   if (c == "dTm_est") return 0.41 + 0.3 * std::sin(2.0 * t);
   if (c == "dTs_est") return 0.31 + 0.2 * std::sin(3.0 * t);
+  if (c == "delay_fwd") return synthetic_value("dTm", t, operator_torque);  // as under PAPER
+  if (c == "delay_bwd") return synthetic_value("dTs", t, operator_torque);
   if (c.rfind("energy_obs_", 0) == 0) return 1.0 - std::exp(-t);  // a TDPA run's energies
   if (c.rfind("energy_diss_", 0) == 0) return 0.1 * t;
   const std::size_t us = c.find('_');
@@ -335,6 +337,59 @@ TEST_F(ReportTest, ErrorsOnALogScaleMarkTheLateWindowAndTheTolerance) {
   // Down to 1e-4 of the largest |e| (0.3 rad here), so a few mrad late stay visible.
   EXPECT_NE(fig.find("set yrange ["), std::string::npos);
   EXPECT_NE(fig.find("unset logscale y"), std::string::npos) << "not leaking into later figures";
+}
+
+// The plot line of plots.gp's `figure` section whose title is `title`, or empty.
+std::string plot_line(const std::string& gp, const std::string& figure, const std::string& title) {
+  const std::string fig = gp.substr(gp.find("# ---- " + figure));
+  const std::size_t at = fig.find("title '" + title + "'");
+  if (at == std::string::npos) return "";
+  const std::size_t from = fig.rfind('\n', at) + 1;
+  return fig.substr(from, fig.find('\n', at) - from);
+}
+
+// Its line width ("lw 1.5"), 0 when it has none.
+double line_width(const std::string& line) {
+  const std::size_t at = line.find(" lw ");
+  return at == std::string::npos ? 0.0 : std::stod(line.substr(at + 4));
+}
+
+// Under the paper channel the transport delay equals the age at use: a dashed line drawn like the
+// solid one vanished under it. The age is a wide, half-transparent line drawn first, the transport
+// delay a thinner dashed one on top.
+TEST_F(ReportTest, TheTransportDelayStaysVisibleOnTheAgeAtUse) {
+  CsvOptions o;
+  o.extra_columns = {"delay_fwd", "delay_bwd"};
+  write_csv(root_ / "run", o);
+  const ReportResult res =
+      write_report({input("paper", (root_ / "run").string())}, (root_ / "out").string(), "d");
+  for (const std::string& f : res.figures) expect_png(f);
+  const std::string gp = read_all(root_ / "out" / "plots.gp");
+  for (const char* dir : {"fwd", "bwd"}) {
+    const std::string age = plot_line(
+        gp, "delays.png",
+        std::string(dir) + (dir[0] == 'f' ? " (master to slave)" : " (slave to master)") +
+            ": age at use");
+    const std::string transport = plot_line(gp, "delays.png", std::string(dir) + ": transport delay");
+    ASSERT_FALSE(age.empty()) << gp;
+    ASSERT_FALSE(transport.empty()) << gp;
+    EXPECT_LT(gp.find(age), gp.find(transport)) << "the transport delay drawn on top";
+    EXPECT_GE(line_width(age), 2.0 * line_width(transport)) << age << "\n" << transport;
+    EXPECT_NE(transport.find(" dt 2 "), std::string::npos) << transport;
+    EXPECT_EQ(age.find(" dt "), std::string::npos) << age;
+    EXPECT_NE(age.find("lc rgb '#80"), std::string::npos) << "half transparent: " << age;
+  }
+  EXPECT_NE(gp.find("# ---- delays.png: Delays: age at use (wide, light), transport delay (dashed, "
+                    "dark, on top)"),
+            std::string::npos);
+
+  // Without the transport delay, the ages are plain solid lines and the caption names only them.
+  write_csv(root_ / "ages", {});
+  write_report({input("ages", (root_ / "ages").string())}, (root_ / "out2").string(), "a");
+  const std::string gp2 = read_all(root_ / "out2" / "plots.gp");
+  const std::string age = plot_line(gp2, "delays.png", "fwd (master to slave): age at use");
+  EXPECT_EQ(line_width(age), 1.5) << age;
+  EXPECT_NE(gp2.find("# ---- delays.png: Delays: age at use\n"), std::string::npos);
 }
 
 TEST_F(ReportTest, WithoutGroundTruthTheDelayEstimatesAreDrawnAndTheCaptionSaysWhy) {
