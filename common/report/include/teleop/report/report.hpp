@@ -99,7 +99,8 @@ int run_dash(std::size_t i);
 ///     environment's) dashed in the run's colour, drawn only when some run has a non-zero value;
 ///   - `tracking.png`: a panel per run and joint, q_m blue solid and q_s red dotted vs t;
 ///   - `delays.png`: a panel per run, age_fwd and age_bwd vs t (the ages at use), delay_fwd and
-///     delay_bwd when present; where a run has no ground truth at all (DDS-Security's full
+///     delay_bwd when present (then the ages wide and half-transparent, the transport delays
+///     dashed on top, both visible where they coincide); where a run has no ground truth at all (DDS-Security's full
 ///     protection: the shim cannot read the samples) the receivers' estimates delay_est_fwd,
 ///     delay_est_bwd instead, and the caption says why; a delay is left empty where it is nan
 ///     (before the first sample);
