@@ -49,7 +49,8 @@ int main(int argc, char** argv) {
           static_cast<std::size_t>(teleop::control::Reading::kLiteral48Corrected52);
       // What the lines are and which one to use, so that the table reads without the docs.
       std::printf(
-          "Settling-time upper bounds of the AFTC for %s (docs/controller.md#settling-time-bounds):\n"
+          "Settling-time upper bounds of the AFTC for %s "
+          "(docs/controller.md#settling-time-bounds):\n"
           "T = max over master and slave of T1 (reaching phase, eq. 48) + T2 (sliding phase, eq. "
           "52).\n"
           "Use T %s = %.4f s (marked below): the paper's (48) and (52), (52)'s negative term "

@@ -194,8 +194,7 @@ std::string opening(const std::vector<Token>& tokens, std::size_t k) {
 //  - A `}` too many: at the top level it closes nothing ("Expected identifier, got: }"); or it
 //    closes a block early and the parser meets that block's field in the enclosing one. Named:
 //    the `}` closing nothing, or the last `}` before the error and the block it closed.
-std::string brace_problem(const std::vector<Token>& tokens, const RawError& e,
-                          std::string& where) {
+std::string brace_problem(const std::vector<Token>& tokens, const RawError& e, std::string& where) {
   long depth = 0;
   for (const Token& t : tokens) depth += t.text == "{" ? 1 : t.text == "}" ? -1 : 0;
   if (depth == 0) return "";
@@ -213,9 +212,8 @@ std::string brace_problem(const std::vector<Token>& tokens, const RawError& e,
     }
   }
   const bool at_end = k == tokens.size();
-  const std::string unknown = e.message.find("has no field named") != std::string::npos
-                                  ? quoted_part(e.message, 1)
-                                  : "";
+  const std::string unknown =
+      e.message.find("has no field named") != std::string::npos ? quoted_part(e.message, 1) : "";
   const bool misplaced = !unknown.empty() && field_elsewhere(unknown, quoted_part(e.message, 0));
   if (depth > 0 && !open.empty() && (misplaced || at_end)) {
     const Token& b = tokens[open.back()];

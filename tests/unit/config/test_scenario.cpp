@@ -211,7 +211,8 @@ TEST(ScenarioErrors, ABadValueIsReportedWhereItIs) {
   EXPECT_NE(b.find("test.pbtxt: line 16:17: Invalid value for boolean field \"shared_noise\""),
             std::string::npos)
       << b;
-  const std::string d = error_text(compose("", "", "network {\n  channel: PAPER\n  channel: PACKET\n}"));
+  const std::string d =
+      error_text(compose("", "", "network {\n  channel: PAPER\n  channel: PACKET\n}"));
   EXPECT_NE(d.find("test.pbtxt: line 17:3: Non-repeated field \"channel\" is specified multiple "
                    "times."),
             std::string::npos)

@@ -366,11 +366,12 @@ TEST_F(ReportTest, TheTransportDelayStaysVisibleOnTheAgeAtUse) {
   for (const std::string& f : res.figures) expect_png(f);
   const std::string gp = read_all(root_ / "out" / "plots.gp");
   for (const char* dir : {"fwd", "bwd"}) {
-    const std::string age = plot_line(
-        gp, "delays.png",
-        std::string(dir) + (dir[0] == 'f' ? " (master to slave)" : " (slave to master)") +
-            ": age at use");
-    const std::string transport = plot_line(gp, "delays.png", std::string(dir) + ": transport delay");
+    const std::string age =
+        plot_line(gp, "delays.png",
+                  std::string(dir) + (dir[0] == 'f' ? " (master to slave)" : " (slave to master)") +
+                      ": age at use");
+    const std::string transport =
+        plot_line(gp, "delays.png", std::string(dir) + ": transport delay");
     ASSERT_FALSE(age.empty()) << gp;
     ASSERT_FALSE(transport.empty()) << gp;
     EXPECT_LT(gp.find(age), gp.find(transport)) << "the transport delay drawn on top";
