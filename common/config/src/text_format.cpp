@@ -1,5 +1,6 @@
-// Loading the scenario's Protobuf text format: the parser's errors as problems (with a "did you
-// mean" for a misspelt field or enum value), the network override file, and reading the files.
+// Loading the scenario's Protobuf text format: the parser's errors as problems (at the token at
+// fault, an unbalanced brace said to be one, a "did you mean" for a misspelt field or enum value),
+// the network override file, and reading the files.
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/io/zero_copy_stream_impl_lite.h>
 #include <google/protobuf/text_format.h>
