@@ -86,3 +86,9 @@ target_link_libraries(test_control PRIVATE teleop::analysis)
 teleop_add_gtest(test_scenario_external LABEL unit
   SOURCES scenario/test_external.cpp
   LIBS teleop::scenario teleop::config teleop::dynamics)
+# docs/scenario.md against the schema's descriptor: a row for every field, no row for a field the
+# schema does not have, the schema's defaults (the generated scenario.pb.h is teleop_config's).
+teleop_add_gtest(test_scenario_doc LABEL unit
+  SOURCES config/test_scenario_doc.cpp
+  LIBS teleop::config protobuf::libprotobuf)
+target_include_directories(test_scenario_doc SYSTEM PRIVATE ${PROJECT_BINARY_DIR}/common/config)
