@@ -1,4 +1,4 @@
-// AFTC step against the golden vectors (spec golden-control-step.json, an independent
+// AFTC step against the golden vectors (tests/data/golden-control-step.json, from an independent
 // implementation) and against independent formulas (Chebyshev, finite differences).
 #include <gtest/gtest.h>
 

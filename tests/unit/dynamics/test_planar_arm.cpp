@@ -1,4 +1,4 @@
-// Planar arm: the spec's 2-DOF closed forms, properties P1/P2 on sampled states, and every
+// Planar arm: the 2-DOF closed forms of docs/controller.md#the-plant, properties P1/P2 on sampled states, and every
 // derived quantity against finite differences of the quantity it comes from.
 #include <gtest/gtest.h>
 
