@@ -88,6 +88,8 @@ ip_s=$subnet.2
 # What crossed the "wire": the veth and loopback counters of both namespaces, into
 # OUT_DIR/netns.txt, once, before the namespaces go: after a normal end (below), or on any
 # other exit (Ctrl-C, a failure) as the first pair_at_exit command, with what there is then.
+# Each counter is read once; the line printed quotes the file's master_veth_tx_packets and
+# master_veth_rx_packets (read twice, they differed when a packet crossed in between).
 netns_ready=0
 netns_written=0
 counter() { ip netns exec "$1" cat "/sys/class/net/$2/statistics/$3" 2>/dev/null || echo 0; }
@@ -95,6 +97,7 @@ counter() { ip netns exec "$1" cat "/sys/class/net/$2/statistics/$3" 2>/dev/null
 write_netns_txt() {  # how the run ended: finished or stopped
   if [ "$netns_ready" -ne 1 ] || [ "$netns_written" -eq 1 ]; then return 0; fi
   netns_written=1
+  local c sent received
   {
     echo "run=$1"
     echo "master_ns=$ns_m"
@@ -108,8 +111,10 @@ write_netns_txt() {  # how the run ended: finished or stopped
       echo "slave_lo_$c=$(counter "$ns_s" lo "$c")"
     done
   } >"$out/netns.txt"
-  echo "$me: veth $veth_m (master) sent $(counter "$ns_m" "$veth_m" tx_packets) and received" \
-    "$(counter "$ns_m" "$veth_m" rx_packets) packets; counters in $out/netns.txt"
+  sent=$(sed -n 's/^master_veth_tx_packets=//p' "$out/netns.txt")
+  received=$(sed -n 's/^master_veth_rx_packets=//p' "$out/netns.txt")
+  echo "$me: the master's veth $veth_m sent $sent and received $received packets" \
+    "(master_veth_tx_packets, master_veth_rx_packets in $out/netns.txt)"
 }
 pair_at_exit write_netns_txt stopped
 
@@ -138,9 +143,15 @@ echo "$me: master exited $rc_m, slave exited $rc_s"
 
 write_netns_txt finished
 
+# Each side's last line says how its run ended; it already begins with the side's name
+# ("master: done, ..."), which is then not repeated.
 for side in master slave; do
   if [ -s "$out/$side.log" ]; then
-    echo "$me: $side: $(tail -n 1 "$out/$side.log")"
+    last=$(tail -n 1 "$out/$side.log")
+    case $last in
+      "$side: "*) echo "$me: $last" ;;
+      *) echo "$me: $side's last line: $last" ;;
+    esac
   fi
 done
 if [ $timed_out -eq 1 ]; then

@@ -15,6 +15,8 @@
 #   <!-- doc-test: needs docker -->       run where a Docker engine can be had (deploy/docker/
 #                                         engine.sh); otherwise skipped with its reason. An engine
 #                                         this test started is stopped at its end.
+#   <!-- doc-test: needs root -->         a recipe that says "as root": run as printed when this
+#                                         test runs as root, otherwise skipped with its reason
 #   <!-- doc-test: hosts -->              a two-host recipe: the lines after `# host B` run in one
 #                                         network namespace (10.0.0.2), those after `# host A` in
 #                                         another (10.0.0.1), both at once; a section whose header
@@ -25,9 +27,10 @@
 #   <!-- doc-test: serve HOST:PORT -->    a server: it must answer an HTTP GET / at HOST:PORT
 #                                         with 200 within 30 s; then it is stopped (SIGTERM)
 #
-# Two stand-ins, on PATH for the blocks only: `scp`, which copies HOST:PATH from that host's
-# home directory here (the "hosts" are directories of one machine; no ssh server runs), and
-# `sudo`, which runs its command as is where sudo is not installed and we are root.
+# One stand-in, on PATH for the blocks only: `scp`, which copies HOST:PATH from that host's home
+# directory here (the "hosts" are directories of one machine; no ssh server runs). There is no
+# `sudo` stand-in: a recipe that needs root says "as root" and runs as printed, so a block that
+# calls sudo fails here as it fails for a root user on Debian 12, where sudo is not installed.
 #
 # Exit: 0 when every block that ran passed, 1 otherwise, 2 on bad usage, 77 when the recipes
 # cannot be run as printed here (BUILD is not SRC/build).
@@ -91,7 +94,7 @@ selected() {  # FILE LINE
   return 1
 }
 
-# 2. The stand-ins.
+# 2. The stand-in.
 cat >"$work/shims/scp" <<EOF
 #!/usr/bin/env bash
 # doc_test's scp: HOST:PATH is PATH under $work/hosts/HOST's home (host A or host B).
@@ -107,10 +110,6 @@ done
 exec cp "\${args[@]}"
 EOF
 chmod +x "$work/shims/scp"
-if ! command -v sudo >/dev/null 2>&1 && [ "$(id -u)" -eq 0 ]; then
-  printf '#!/bin/sh\n# doc_test: sudo is not installed and we are root\nexec "$@"\n' >"$work/shims/sudo"
-  chmod +x "$work/shims/sudo"
-fi
 
 # The two hosts' homes, for scp and the two-host blocks.
 for h in A B; do
@@ -268,10 +267,21 @@ for meta in "$work"/blocks/*.meta; do
       fi
       continue ;;
     needs)
-      if ! need_engine; then
-        echo "$me: skip $what: $engine_state"
-        skipped=$((skipped + 1)); continue
-      fi
+      case ${note#needs } in
+        docker)
+          if ! need_engine; then
+            echo "$me: skip $what: $engine_state"
+            skipped=$((skipped + 1)); continue
+          fi ;;
+        root)
+          if [ "$(id -u)" -ne 0 ]; then
+            echo "$me: skip $what: the recipe is run as root (this test runs as uid $(id -u))"
+            skipped=$((skipped + 1)); continue
+          fi ;;
+        *)
+          echo "$me: FAILED $what: unknown annotation 'doc-test: $note' (needs docker or root)"
+          failed=$((failed + 1)); failures+=("$what"); continue ;;
+      esac
       run_script "$blk" "$log" "$src" || rc=$? ;;
     serve)
       run_serve "$blk" "$log" "${note#serve }" || rc=$? ;;
