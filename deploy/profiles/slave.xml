@@ -18,9 +18,9 @@
   - state topics BEST_EFFORT, KEEP_LAST 1, data sharing off; the session topic RELIABLE,
     TRANSIENT_LOCAL, so a late joiner still sees the other side's digest;
   - the state topics' DDS deadline and AUTOMATIC liveliness lease are the safety layer's watchdog
-    ages, which depend on the scenario (the incoming link's largest delay + 0.5 s): the values
-    here are Case 1's (2.5 s; deploy/scenarios/case1_free_motion.pbtxt), for another scenario
-    see "watchdog_age_s" in a run's side.json.
+    ages, which depend on the scenario (the incoming link's delay bound + 0.5 s): the values
+    here are Case 1's (deploy/scenarios/case1_free_motion.pbtxt: the slave's 1.937 s, the
+    master's 1.737 s), for another scenario see "watchdog_age_s" in a run's side.json.
 
   tests/system/test_profiles.cpp loads this file with Fast DDS's XMLProfileManager and checks it
   against the QoS of the entities the real endpoint creates (transport, discovery, every writer
@@ -88,22 +88,23 @@
           <kind>TRANSIENT_LOCAL</kind>
         </durability>
         <!-- The safety layer's DDS deadline and liveliness (Case 1): the master's watchdog age,
-             its incoming link's largest delay (2 s) + 0.5 s; announcements at a quarter. -->
+             its incoming (backward) link's 99.9 % delay quantile + 0.5 s = 1.737024844 s
+             (docs/safety.md#the-watchdogs-age); announcements at a quarter. -->
         <deadline>
           <period>
-            <sec>2</sec>
-            <nanosec>500000000</nanosec>
+            <sec>1</sec>
+            <nanosec>737024844</nanosec>
           </period>
         </deadline>
         <liveliness>
           <kind>AUTOMATIC</kind>
           <lease_duration>
-            <sec>2</sec>
-            <nanosec>500000000</nanosec>
+            <sec>1</sec>
+            <nanosec>737024844</nanosec>
           </lease_duration>
           <announcement_period>
             <sec>0</sec>
-            <nanosec>625000000</nanosec>
+            <nanosec>434256211</nanosec>
           </announcement_period>
         </liveliness>
         <data_sharing>
@@ -127,18 +128,18 @@
         <durability>
           <kind>VOLATILE</kind>
         </durability>
-        <!-- This side's watchdog age (Case 1): 2 s + 0.5 s. -->
+        <!-- This side's watchdog age (Case 1): the forward link's 99.9 % delay quantile + 0.5 s. -->
         <deadline>
           <period>
-            <sec>2</sec>
-            <nanosec>500000000</nanosec>
+            <sec>1</sec>
+            <nanosec>937024844</nanosec>
           </period>
         </deadline>
         <liveliness>
           <kind>AUTOMATIC</kind>
           <lease_duration>
-            <sec>2</sec>
-            <nanosec>500000000</nanosec>
+            <sec>1</sec>
+            <nanosec>937024844</nanosec>
           </lease_duration>
         </liveliness>
         <data_sharing>

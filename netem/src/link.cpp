@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -185,6 +186,83 @@ void LinkConfig::validate(Problems& problems) const {
     problems.add("reorder", std::to_string(static_cast<int>(reorder)),
                  "must be one of fifo, independent");
   }
+}
+
+namespace {
+
+// The standard normal's kWatchdogDelayQuantile quantile (0.999): 0.5 erfc(z / sqrt 2) = 0.001.
+constexpr double kWatchdogNormalZ = 3.090232306167813;
+
+// A delay for people: 4 significant digits (0.2, 1.437).
+std::string approx(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
+
+WatchdogDelayBound model_bound(const DelayModelConfig& d) {
+  using K = DelayModelConfig::Kind;
+  WatchdogDelayBound b;
+  switch (d.kind) {
+    case K::kConstant:
+      b = {d.constant_s, "constant " + approx(d.constant_s) + " s"};
+      break;
+    case K::kUniform:
+      b = {d.uniform_hi_s, "uniform upper end " + approx(d.uniform_hi_s) + " s"};
+      break;
+    case K::kNormal:
+      b.s = d.normal_mean_s + kWatchdogNormalZ * d.normal_stddev_s;
+      b.how = "99.9 % quantile of the normal delay (mean + 3.09 sd) " + approx(b.s) + " s";
+      break;
+    case K::kPareto:
+      b.s = d.offset_s + d.pareto_scale_s * std::pow(1.0 - kWatchdogDelayQuantile,
+                                                      -1.0 / d.pareto_shape);
+      b.how = "99.9 % quantile of the Pareto delay " + approx(b.s) + " s";
+      break;
+    case K::kPaperJitter: {
+      const double top = d.base_s + d.amplitude_s + d.noise_mean_s;
+      if (d.noise_variance_s2 == 0.0) {
+        b = {top, "the jitter's largest value (base + amplitude + noise mean) " + approx(top) +
+                      " s"};
+      } else {
+        b.s = top + kWatchdogNormalZ * std::sqrt(d.noise_variance_s2);
+        b.how = "99.9 % quantile of the jitter at its peak (base + amplitude + noise mean + "
+                "3.09 noise sd) " + approx(b.s) + " s";
+      }
+      break;
+    }
+  }
+  if (b.s > d.max_s) {
+    b.s = d.max_s;
+    b.how += ", clamped to max_s " + approx(d.max_s) + " s";
+  } else if (b.s < d.min_s) {
+    b.s = d.min_s;
+    b.how += ", raised to min_s " + approx(d.min_s) + " s";
+  }
+  return b;
+}
+
+}  // namespace
+
+WatchdogDelayBound watchdog_delay_bound(const LinkConfig& l) {
+  if (!l.trace.empty()) {
+    const double m = max_delay_s(l);
+    return {m, "the trace's largest delay " + approx(m) + " s"};
+  }
+  if (!l.regimes.empty()) {
+    WatchdogDelayBound worst;
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < l.regimes.size(); ++i) {
+      WatchdogDelayBound b = model_bound(l.regimes[i].delay);
+      if (i == 0 || b.s > worst.s) {
+        worst = std::move(b);
+        k = i;
+      }
+    }
+    worst.how = "regime " + std::to_string(k) + "'s " + worst.how;
+    return worst;
+  }
+  return model_bound(l.delay);
 }
 
 std::uint64_t regime_seed(std::uint64_t link_seed, std::size_t k) noexcept {

@@ -286,6 +286,56 @@ TEST(Faults, HalfTheDatagramsLostOutagesDuplicatesAndReordering) {
       m["safe_hold_s"]["slave"].num());
 }
 
+// A short link with an outage (docs/safety.md#the-watchdogs-age): the slave's automatic
+// watchdog is the forward link's largest delay (0.2 s) plus 0.5 s, said so in side.json, and its
+// hold begins within that age of the last sample before the outage, not 2.5 s later (the 2 s
+// clamp plus 0.5 s, the age before the watchdog was derived from the link).
+TEST(Faults, AShortLinksOutageHoldsWithinTheDerivedWatchdogAge) {
+  constexpr double kOutageStart = 4.0, kOutageS = 3.0, kDerived = 0.2 + 0.5;
+  const fs::path sc = scenario_with_network("short-outage", R"(network {
+  channel: PACKET
+  forward  { uniform { lo_s: 0.05 hi_s: 0.2 } loss { bernoulli: 0.05 } seed: 1
+             outage { start_s: 4 duration_s: 3 } }
+  backward { uniform { lo_s: 0.05 hi_s: 0.2 } loss { bernoulli: 0.05 } seed: 2 }
+}
+)");
+  const fs::path dir = fresh_dir("short-outage");
+  const int dom = system_domain(3);
+  const PairResult r = teleop::testing::run_pair(
+      side_cmd("slave", sc.string(), dom, dir / "slave", 9, "--quiet"),
+      side_cmd("master", sc.string(), dom, dir / "master", 9, "--quiet"), dir, 120s);
+  ASSERT_TRUE(r.ok()) << r.output();
+  const Json j = read_json(dir / "slave" / "side.json");
+  EXPECT_DOUBLE_EQ(j["safety"]["watchdog_age_s"].num(), kDerived);
+  EXPECT_EQ(j["safety"]["watchdog_age_source"].str,
+            "automatic: the forward link's uniform upper end 0.2 s + 0.5 s margin");
+  const teleop::recording::Contents c =
+      teleop::recording::read((dir / "slave" / "recording.pb").string());
+  std::size_t hold = 0;
+  while (hold < c.steps.size() && !(c.steps[hold].t >= kOutageStart && mode(c.steps[hold], false) == 1))
+    ++hold;
+  ASSERT_LT(hold, c.steps.size()) << "the outage never held the slave";
+  const StepRecord& h = c.steps[hold];
+  const double age = of(h, false).age;  // the sample in use's age when the hold began
+  const double last_send = h.t - age;   // the last sample that came before the outage
+  std::size_t back = hold;
+  while (back < c.steps.size() && mode(c.steps[back], false) != 0) ++back;
+  std::printf(
+      "short link (uniform 50-200 ms, 5 %% loss, %.0f s outage at %.0f s): watchdog %.3f s (%s); "
+      "last sample sent at %.3f s, hold at %.3f s: %.3f s on stale data after the outage began; "
+      "held (and resumed) until %.3f s\n",
+      kOutageS, kOutageStart, j["safety"]["watchdog_age_s"].num(),
+      j["safety"]["watchdog_age_source"].str.c_str(), last_send, h.t, h.t - kOutageStart,
+      back < c.steps.size() ? c.steps[back].t : -1.0);
+  EXPECT_LE(last_send, kOutageStart);
+  EXPECT_GE(last_send, kOutageStart - 0.3) << "the last samples before the outage did not come";
+  EXPECT_GT(age, kDerived);
+  EXPECT_LE(age, kDerived + 0.02) << "the hold began late";
+  EXPECT_LE(h.t - kOutageStart, kDerived + 0.02);
+  EXPECT_EQ(j["safety"]["hold_entries"].num(), j["safety"]["resumes"].num());
+  EXPECT_GE(j["safety"]["hold_s"].num(), kOutageS - kDerived + 0.05 - 0.1);
+}
+
 TEST(Recording, SigkillLosesAtMost100MsAndTheTailIsReported) {
   const fs::path dir = fresh_dir("sigkill");
   const int dom = system_domain(3);

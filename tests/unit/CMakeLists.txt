@@ -31,7 +31,7 @@ teleop_add_gtest(test_netem_models LABEL unit
   SOURCES netem/test_delay_model.cpp
   LIBS teleop::netem_models)
 teleop_add_gtest(test_config LABEL unit
-  SOURCES config/test_scenario.cpp config/test_fuzz_loaders.cpp
+  SOURCES config/test_scenario.cpp config/test_fuzz_loaders.cpp config/test_watchdog_age.cpp
   LIBS teleop::config)
 teleop_add_gtest(test_sim LABEL unit
   SOURCES sim/test_channel.cpp sim/test_wiring.cpp sim/test_outputs.cpp

@@ -158,15 +158,26 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
   return parse_impl(text, source, &network);
 }
 
+namespace {
+
+// The link a side receives: the master the backward one, the slave the forward one.
+const netem::LinkConfig& incoming_link(const Scenario& sc, Side side) {
+  return side == Side::kMaster ? sc.network.backward.link : sc.network.forward.link;
+}
+
+}  // namespace
+
 control::SafetyParams safety_for(const Scenario& sc, Side side) {
   control::SafetyParams p = sc.safety;
-  if (p.watchdog_age_s == 0.0) {
-    // The incoming link: the master receives the backward one, the slave the forward one.
-    const netem::LinkConfig& in =
-        side == Side::kMaster ? sc.network.backward.link : sc.network.forward.link;
-    p.watchdog_age_s = netem::max_delay_s(in) + 0.5;
-  }
+  if (p.watchdog_age_s == 0.0)
+    p.watchdog_age_s = netem::watchdog_delay_bound(incoming_link(sc, side)).s + kWatchdogMarginS;
   return p;
+}
+
+std::string watchdog_age_source(const Scenario& sc, Side side) {
+  if (sc.safety.watchdog_age_s != 0.0) return "given in the scenario (safety.watchdog_age_s)";
+  return std::string("automatic: the ") + (side == Side::kMaster ? "backward" : "forward") +
+         " link's " + netem::watchdog_delay_bound(incoming_link(sc, side)).how + " + 0.5 s margin";
 }
 
 }  // namespace teleop::config

@@ -180,6 +180,7 @@ std::string side_json(const SideReport& r) {
       .uinteger("controller_seq_violations", r.controller_seq_violations)
       .object("safety", Object()
                             .num("watchdog_age_s", r.safety.watchdog_age_s)
+                            .str("watchdog_age_source", r.watchdog_age_source)
                             .uinteger("hold_entries", sf.hold_entries)
                             .num("hold_s", static_cast<double>(sf.hold_steps) * r.step_s)
                             .uinteger("resumes", sf.resumes)

@@ -37,6 +37,7 @@ struct SideReport {
   const RunSeries* figures = nullptr;
   PacketCounts packets;
   control::SafetyParams safety;
+  std::string watchdog_age_source;  ///< config::watchdog_age_source()
   control::SafetyCounters safety_counters;
   double step_s = 0.001;
   transport::EndpointCounters endpoint;

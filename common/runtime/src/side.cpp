@@ -251,6 +251,7 @@ SideReport side_report(const SideOptions& o, transport::Endpoint& ep, const Sess
   r.figures = &st.series;
   r.packets = packets;
   r.safety = config::safety_for(o.scenario, o.side);
+  r.watchdog_age_source = config::watchdog_age_source(o.scenario, o.side);
   r.safety_counters = tick.supervisor().counters();
   r.step_s = o.scenario.simulation.step_s;
   r.endpoint = ep.counters();

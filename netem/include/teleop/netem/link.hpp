@@ -161,6 +161,24 @@ inline double delay_bound_s(const LinkConfig& l) {
   return delay_bound_s(l.delay);
 }
 
+/// The probability with which one delay of a model without a bound of its own (normal, Pareto,
+/// the paper's jitter with noise) may exceed watchdog_delay_bound(): 1 - 0.999.
+inline constexpr double kWatchdogDelayQuantile = 0.999;
+
+/// A link's delay bound as the automatic watchdog derives it, and how.
+struct WatchdogDelayBound {
+  double s = 0.0;   ///< [s]
+  std::string how;  ///< e.g. "uniform upper end 0.2 s", "99.9 % quantile of the normal ..."
+};
+
+/// The delay the automatic watchdog allows for on a link [s]: its largest possible delay where it
+/// has one (a trace's largest delay, a constant, the uniform's upper end, the paper's jitter
+/// without noise), the kWatchdogDelayQuantile quantile where it has none (normal: mean + z sd;
+/// Pareto: offset + scale (1 - q)^(-1/shape); the paper's jitter: base + amplitude + noise mean
+/// + z sd, with z = 3.09 the standard normal's quantile), clamped to [min_s, max_s]; the largest
+/// over Markov regimes. Not real-time safe (allocates the text).
+WatchdogDelayBound watchdog_delay_bound(const LinkConfig& l);
+
 /// "fifo", "independent"; "unknown" for an invalid value.
 const char* to_string(ReorderMode mode) noexcept;
 /// Inverse of to_string(ReorderMode); std::nullopt for an unknown name.

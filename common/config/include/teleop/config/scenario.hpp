@@ -134,9 +134,18 @@ struct Scenario {
 
 const char* to_string(ControllerKind kind) noexcept;
 
-/// One side's safety settings, the automatic watchdog age resolved: the incoming link's largest
-/// delay plus 0.5 s (the master receives the backward link, the slave the forward one).
+/// The margin the automatic watchdog age adds to the incoming link's delay bound [s]: a sample
+/// older than the link can make it is stale once it has aged this much more (covers lost
+/// samples and a late loop).
+inline constexpr double kWatchdogMarginS = 0.5;
+/// One side's safety settings, the automatic watchdog age (safety.watchdog_age_s 0) resolved:
+/// the incoming link's netem::watchdog_delay_bound() plus kWatchdogMarginS (the master receives
+/// the backward link, the slave the forward one). docs/safety.md#the-watchdogs-age.
 control::SafetyParams safety_for(const Scenario& sc, Side side);
+/// How safety_for() got the side's watchdog age, for side.json and the docs: "given in the
+/// scenario (safety.watchdog_age_s)" or, e.g., "automatic: the forward link's uniform upper end
+/// 0.2 s + 0.5 s margin".
+std::string watchdog_age_source(const Scenario& sc, Side side);
 /// The scenario's configuration of one side.
 inline const SideConfig& side_config(const Scenario& sc, Side side) {
   return side == Side::kMaster ? sc.master : sc.slave;
