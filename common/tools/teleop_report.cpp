@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <regex>
 #include <set>
 #include <string>
 #include <vector>
@@ -14,6 +15,7 @@
 #include "teleop/config/scenario.hpp"
 #include "teleop/core/json.hpp"
 #include "teleop/core/log.hpp"
+#include "teleop/metrics/header.hpp"
 #include "teleop/metrics/merge.hpp"
 #include "teleop/metrics/metrics.hpp"
 #include "teleop/metrics/rt_floor.hpp"
@@ -46,11 +48,10 @@ teleop::metrics::Merged merge_sides(const std::string& dir, std::vector<std::str
   for (const auto& [side, c] :
        {std::pair<const char*, const teleop::recording::Contents*>{"master", &m}, {"slave", &s}}) {
     if (!c->complete) {
-      log::error(kProg,
-                 "%s: the %s's recording is %s after %zu steps: that side did not end cleanly; "
-                 "reporting what was recorded",
-                 dir.c_str(), side, c->truncated ? "truncated" : "unfinished (no footer)",
-                 c->steps.size());
+      notes.push_back(std::string("the ") + side + "'s recording is " +
+                      (c->truncated ? "truncated" : "unfinished (no footer)") + " after " +
+                      std::to_string(c->steps.size()) +
+                      " steps: that side did not end cleanly; reporting what was recorded");
     }
   }
   teleop::metrics::Merged merged = teleop::metrics::merge_sides(m, s);
@@ -75,34 +76,55 @@ teleop::metrics::Merged merge_sides(const std::string& dir, std::vector<std::str
   return merged;
 }
 
-// The scenario's event windows (the operator's pushes, the contacts, the outages) and the run's
-// safety holds, as bands for the figures. Sets `name` to the scenario's name when its text parses.
-std::vector<teleop::report::EventWindow> events_of(const teleop::recording::Contents& c,
-                                                   std::string& name) {
-  std::vector<teleop::report::EventWindow> ev;
+// The scenario text with its trace_file fields left out: the windows do not depend on them, and
+// a relative path in them was resolved against a directory of the run's host, not this one's.
+std::string without_trace_files(const std::string& text) {
+  static const std::regex kTrace(R"re(trace_file:\s*"(?:[^"\\]|\\.)*")re");
+  return std::regex_replace(text, kTrace, "");
+}
+
+// The scenario's name and windows (the operator's pushes, the contacts, the outages): as the
+// recording's header carries them, resolved when the run started. A recording made before the
+// header carried them: from its scenario text, its trace files not opened. When neither gives
+// them, a note for report.md says so. Sets `name` when known.
+std::vector<teleop::recording::ScenarioWindow> scenario_windows_of(
+    const std::string& dir, const teleop::recording::HeaderInfo& h, std::string& name,
+    std::vector<std::string>& notes) {
+  if (h.has_scenario_summary) {
+    name = h.scenario_name;
+    return h.scenario_windows;
+  }
   try {
     const teleop::config::Scenario sc =
-        teleop::config::parse_scenario(c.header.scenario_text, c.header.scenario_path);
+        teleop::config::parse_scenario(without_trace_files(h.scenario_text), h.scenario_path);
     name = sc.name;
-    for (const auto& w : sc.op.torque) ev.push_back({w.t_start_s, w.t_end_s, "operator", false});
-    for (const auto& w : sc.op.impedance) ev.push_back({w.t_start_s, w.t_end_s, "operator", false});
-    for (const auto& w : sc.environment.passive)
-      ev.push_back({w.t_start_s, w.t_end_s, "contact (passive)", false});
-    for (const auto& w : sc.environment.torque)
-      ev.push_back({w.t_start_s, w.t_end_s, "contact (non-passive)", false});
-    for (const auto& [dir, link] : {std::pair{"forward", &sc.network.forward.link},
-                                    std::pair{"backward", &sc.network.backward.link}}) {
-      if (link->outage.duration_s > 0.0) {
-        ev.push_back({link->outage.start_s, link->outage.start_s + link->outage.duration_s,
-                      std::string("outage, ") + dir, false});
-      }
-    }
+    log::info(kProg,
+              "%s: the recording predates the scenario summary in its header; its windows are "
+              "read from its scenario text",
+              dir.c_str());
+    return teleop::metrics::scenario_windows(sc);
   } catch (const std::exception& e) {
-    log::error(kProg,
-               "the recording's scenario does not load here (%s): its event windows are "
-               "not marked",
-               e.what());
+    std::string why = e.what();
+    while (!why.empty() && why.back() == '\n') why.pop_back();
+    for (char& ch : why) ch = ch == '\n' ? ';' : ch;
+    notes.push_back(
+        "the scenario's event windows (operator, contacts, outages) are not marked: the "
+        "recording (made before recordings carried them) holds a scenario text that does not "
+        "load (" +
+        why + ")");
+    return {};
   }
+}
+
+// The scenario's event windows (scenario_windows_of) and the run's safety holds, as bands for
+// the figures.
+std::vector<teleop::report::EventWindow> events_of(const std::string& dir,
+                                                   const teleop::recording::Contents& c,
+                                                   std::string& name,
+                                                   std::vector<std::string>& notes) {
+  std::vector<teleop::report::EventWindow> ev;
+  for (const teleop::recording::ScenarioWindow& w : scenario_windows_of(dir, c.header, name, notes))
+    ev.push_back({w.t_start_s, w.t_end_s, w.kind, false});
   const double h = c.header.step_s > 0 ? c.header.step_s : 1e-3;
   for (const bool master : {true, false}) {
     bool in = false;
@@ -179,10 +201,10 @@ LoadedRun load_run(const std::string& dir) {
     run.single = teleop::recording::read((fs::path(dir) / "recording.pb").string());
     const teleop::recording::Contents& c = run.single;
     if (!c.complete) {
-      log::error(kProg,
-                 "%s: recording %s after %zu steps (the run did not end cleanly); reporting what "
-                 "was recorded",
-                 dir.c_str(), c.truncated ? "truncated" : "unfinished (no footer)", c.steps.size());
+      run.notes.push_back(std::string("recording ") +
+                          (c.truncated ? "truncated" : "unfinished (no footer)") + " after " +
+                          std::to_string(c.steps.size()) +
+                          " steps (the run did not end cleanly); reporting what was recorded");
     }
   }
   return run;
@@ -275,14 +297,14 @@ std::optional<teleop::report::RunInput> prepare_run(const Args& a, std::size_t r
   }
   const bool networked = run.merged.has_value();
   std::string name;
-  std::vector<teleop::report::EventWindow> events = events_of(c, name);
+  std::vector<std::string> notes = std::move(run.notes);
+  std::vector<teleop::report::EventWindow> events = events_of(dir, c, name, notes);
   if (name.empty()) name = fs::path(c.header.scenario_path).stem().string();
   seen.add_once(seen.names, name);
   seen.add_once(seen.kinds, c.header.controller + (networked ? " networked" : ""));
   const std::string label = label_of(a, run_index, c, networked, seen);
   const fs::path run_out = fs::path(a.out_dir) / folder_name(label);
   const teleop::metrics::Metrics m = write_run_outputs(c, run.network(), run_out);
-  std::vector<std::string> notes = std::move(run.notes);
   add_notes(dir, run, m, floor, notes);
   for (const std::string& note : notes) log::warn(kProg, "%s: %s", dir.c_str(), note.c_str());
   teleop::report::RunInput in;

@@ -1,6 +1,9 @@
 // teleop-report as a user runs it on a networked run whose master ended early, on Case 3 from
 // teleop-sim, and on the five laws on Case 1: the warnings, the survivor's safety figures, the
-// event bands, the default title, a label and a colour per run, the laws' own figures.
+// event bands, the default title, a label and a colour per run, the laws' own figures. Also where
+// the event windows come from: the recording's header (resolved when the run started, so a
+// relative trace_file and the cwd do not matter), the scenario text of an older recording, and
+// report.md's warning when neither gives them.
 // The networked run is made from a teleop-sim recording split into the two sides' halves, so the
 // test needs no DDS and no real time.
 #include <gtest/gtest.h>
@@ -116,6 +119,121 @@ TEST(ReportCli, Case3ContactsAreBandsAndTheTitleNamesTheScenario) {
       << "the default title, and the caption on its own line when both do not fit";
   EXPECT_NE(slurp(out / "report.md").find("# case3_environment_contact, aftc\n"),
             std::string::npos);
+}
+
+// The rows of report.md's "Event windows" table.
+std::string event_rows(const std::string& md) {
+  const std::size_t begin = md.find("## Event windows");
+  const std::size_t end = md.find("## Figures", begin);
+  return begin == std::string::npos ? "" : md.substr(begin, end - begin);
+}
+
+// Case 3 given `--network links/net.pbtxt`, whose trace_file is relative ("flat.csv", beside it),
+// run and reported from different directories: the contact windows are in report.md and on the
+// figures, and nothing says they are not marked. The header of the recording carries them.
+TEST(ReportCli, ARunWithARelativeTraceIsReportedFromAnywhereWithItsWindows) {
+  const fs::path d = kOut / "relative-trace";
+  fs::remove_all(d);
+  fs::create_directories(d / "links");
+  {
+    std::ofstream trace(d / "links" / "flat.csv");
+    trace << "t_send_s,delay_s\n";
+    for (int k = 0; k <= 10; ++k) trace << k << ",0.1\n";
+  }
+  std::ofstream(d / "links" / "net.pbtxt")
+      << "network {\n  channel: PACKET\n  forward { trace_file: \"flat.csv\" }\n"
+         "  backward { trace_file: \"flat.csv\" }\n}\n";
+  auto r = run_shell("cd " + d.string() + " && " + TELEOP_SIM_BIN +
+                     " --scenario " TELEOP_SOURCE_DIR
+                     "/deploy/scenarios/case3_environment_contact.pbtxt --duration 6 "
+                     "--network links/net.pbtxt --out run -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const teleop::recording::Contents c = teleop::recording::read((d / "run" / "recording.pb").string());
+  EXPECT_TRUE(c.header.has_scenario_summary);
+  EXPECT_EQ(c.header.scenario_name, "case3_environment_contact");
+  ASSERT_EQ(c.header.scenario_windows.size(), 2u);
+  EXPECT_EQ(c.header.scenario_windows[0].kind, "contact (passive)");
+
+  r = run_shell("cd / && " TELEOP_REPORT_BIN " " + (d / "run").string() + " --out " +
+                (d / "report").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("not marked"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("does not load"), std::string::npos) << r.output;
+  const std::string md = slurp(d / "report" / "report.md");
+  EXPECT_EQ(md.find("not marked"), std::string::npos) << md;
+  EXPECT_NE(md.find("# case3_environment_contact, aftc\n"), std::string::npos) << md;
+  const std::string rows = event_rows(md);
+  EXPECT_NE(rows.find("| aftc | contact (passive) | 2 | 8 |"), std::string::npos) << md;
+  EXPECT_NE(rows.find("| aftc | contact (non-passive) (outside the run) | 40 | 48 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(slurp(d / "report" / "plots.gp")
+                .find("set object rect from first 2, graph 0 to first 5.99, graph 1 behind"),
+            std::string::npos);
+}
+
+// A copy of `from`'s recording into `to` with the header `edit` made of it.
+template <class Edit>
+void rewrite(const fs::path& from, const fs::path& to, Edit edit) {
+  const teleop::recording::Contents c = teleop::recording::read((from / "recording.pb").string());
+  teleop::recording::HeaderInfo h = c.header;
+  edit(h);
+  fs::remove_all(to);
+  fs::create_directories(to);
+  teleop::recording::Writer w((to / "recording.pb").string(), h);
+  for (const teleop::recording::StepRecord& s : c.steps) w.write(s);
+}
+
+// Recordings made before the header carried the windows: the windows from the scenario text,
+// its trace files not opened (a relative one named a file of another directory); the fixture
+// of format 1 too. A text that does not load: report.md says the windows are not marked.
+TEST(ReportCli, OlderRecordingsTakeTheirWindowsFromTheScenarioTextOrSaySoInReportMd) {
+  const fs::path sim = case3("older-source");
+  rewrite(sim, kOut / "older", [](teleop::recording::HeaderInfo& h) {
+    h.has_scenario_summary = false;
+    h.scenario_windows.clear();
+    // As make demo's replay had it: a trace relative to a directory that is not the scenario's.
+    const std::size_t forward = h.scenario_text.find("forward {", h.scenario_text.find("\nnetwork {"));
+    ASSERT_NE(forward, std::string::npos) << h.scenario_text;
+    h.scenario_text.insert(forward + 9, "\n    trace_file: \"run/slave/packets_in.csv\"");
+  });
+  const fs::path out = kOut / "older-report";
+  fs::remove_all(out);
+  auto r = run_shell("cd / && " TELEOP_REPORT_BIN " " + (kOut / "older").string() + " --out " +
+                     out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("not marked"), std::string::npos) << r.output;
+  std::string md = slurp(out / "report.md");
+  EXPECT_NE(event_rows(md).find("| aftc | contact (passive) | 2 | 8 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("# case3_environment_contact, aftc\n"), std::string::npos) << md;
+
+  r = run_shell(TELEOP_REPORT_BIN " " TELEOP_SOURCE_DIR "/tests/data/format1 --out " +
+                (kOut / "format1-report").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  md = slurp(kOut / "format1-report" / "report.md");
+  EXPECT_NE(event_rows(md).find("| aftc | contact (passive) (outside the run) | 2 | 8 |"),
+            std::string::npos)
+      << md;
+
+  rewrite(sim, kOut / "lost", [](teleop::recording::HeaderInfo& h) {
+    h.has_scenario_summary = false;
+    h.scenario_windows.clear();
+    h.scenario_text = "dof: 2\nno_such_field: 1\n";
+  });
+  fs::remove_all(kOut / "lost-report");
+  r = run_shell(TELEOP_REPORT_BIN " " + (kOut / "lost").string() + " --out " +
+                (kOut / "lost-report").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  md = slurp(kOut / "lost-report" / "report.md");
+  const std::size_t warning = md.find("## Warnings");
+  ASSERT_NE(warning, std::string::npos) << md;
+  EXPECT_NE(md.find("- **aftc**: the scenario's event windows (operator, contacts, outages) are "
+                    "not marked: the recording (made before recordings carried them) holds a "
+                    "scenario text that does not load ("),
+            std::string::npos)
+      << md;
+  EXPECT_NE(r.output.find("are not marked"), std::string::npos) << "and on stderr\n" << r.output;
+  EXPECT_NE(event_rows(md).find("| aftc | none | | |"), std::string::npos) << md;
 }
 
 // Case 1 for 5 s under `law` from teleop-sim, into kOut/laws/law.

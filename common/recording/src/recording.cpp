@@ -158,6 +158,10 @@ HeaderInfo header_of(const pb::Header& p) {
   h.bound_limit = p.bound_limit();
   h.log_period_s = p.log_period_s();
   h.format_version = static_cast<int>(p.format_version());
+  h.has_scenario_summary = p.has_scenario();
+  h.scenario_name = p.scenario().name();
+  for (const pb::ScenarioWindow& w : p.scenario().windows())
+    h.scenario_windows.push_back({w.t_start_s(), w.t_end_s(), w.kind()});
   const std::string sides = p.sides();
   if (h.format_version < 2) {  // a side's format 1 file held zeros for the other side
     h.has_master = h.producer != "teleop-slave";
@@ -219,6 +223,16 @@ Writer::Writer(const std::string& path, const HeaderInfo& h) : impl_(std::make_u
   *set.add_file() = schema;
   set.SerializeToString(hp->mutable_step_schema());
   hp->set_sides(sides_text(h.has_master, h.has_slave));
+  if (h.has_scenario_summary) {
+    pb::ScenarioSummary* summary = hp->mutable_scenario();
+    summary->set_name(h.scenario_name);
+    for (const ScenarioWindow& window : h.scenario_windows) {
+      pb::ScenarioWindow* pw = summary->add_windows();
+      pw->set_t_start_s(window.t_start_s);
+      pw->set_t_end_s(window.t_end_s);
+      pw->set_kind(window.kind);
+    }
+  }
   gp::util::SerializeDelimitedToZeroCopyStream(rec, w.out.get());
 }
 

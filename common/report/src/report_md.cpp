@@ -110,6 +110,55 @@ void metrics_table(std::ostream& md, const std::vector<RunInput>& runs) {
   }
 }
 
+// "2.5" for a time in s, to the ms.
+std::string seconds(double t) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3f", t);
+  std::string out = b;
+  while (out.back() == '0') out.pop_back();
+  if (out.back() == '.') out.pop_back();
+  return out;
+}
+
+// The windows the figures shade, per run: the scenario's (operator, contacts, outages) and the
+// run's own safety holds; at most kMaxPerKind of one kind listed, then how many more and their
+// total length. A window outside the run's span is listed and said to be so.
+void event_table(std::ostream& md, const std::vector<RunInput>& runs,
+                 const std::vector<Trajectory>& trs) {
+  constexpr std::size_t kMaxPerKind = 10;
+  md << "\n## Event windows\n\nShaded on every time plot: the scenario's windows (operator, "
+        "contacts, outages) as bands, the run's safety holds as a strip along the bottom.\n\n"
+     << "| run | window | from [s] | to [s] |\n|---|---|---|---|\n";
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const std::string label = md_cell(run_label(runs[r], r));
+    const ColumnStats& t = trs[r].stats_of("t");
+    if (runs[r].events.empty()) md << "| " << label << " | none | | |\n";
+    std::vector<std::string> kinds;
+    for (const EventWindow& e : runs[r].events)
+      if (std::find(kinds.begin(), kinds.end(), e.kind) == kinds.end()) kinds.push_back(e.kind);
+    for (const std::string& kind : kinds) {
+      std::size_t listed = 0, more = 0;
+      double more_s = 0.0;
+      for (const EventWindow& e : runs[r].events) {
+        if (e.kind != kind) continue;
+        if (listed == kMaxPerKind) {
+          ++more;
+          more_s += e.t1_s - e.t0_s;
+          continue;
+        }
+        ++listed;
+        const bool outside = e.t0_s > t.max || e.t1_s < t.min;
+        md << "| " << label << " | " << md_cell(kind) << (outside ? " (outside the run)" : "")
+           << " | " << seconds(e.t0_s) << " | " << seconds(e.t1_s) << " |\n";
+      }
+      if (more > 0) {
+        md << "| " << label << " | " << md_cell(kind) << " | " << more << " more, "
+           << seconds(more_s) << " s in all | |\n";
+      }
+    }
+  }
+}
+
 }  // namespace
 
 std::string report_text(const std::vector<RunInput>& runs, const std::vector<Trajectory>& trs,
@@ -128,6 +177,7 @@ std::string report_text(const std::vector<RunInput>& runs, const std::vector<Tra
   md << "## Metrics\n\n";
 
   metrics_table(md, runs);
+  event_table(md, runs, trs);
 
   md << "\n## Figures\n";
   for (const Figure& fig : figs) {

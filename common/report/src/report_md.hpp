@@ -14,7 +14,8 @@ namespace teleop::report::detail {
 inline constexpr const char* kReportFile = "report.md";
 
 /// report.md for `runs` (trs[i] read from runs[i]) and the figures drawn: the title, the runs'
-/// notes, the metrics table, the figures embedded, and the input folders.
+/// notes, the metrics table, the event windows shaded (per run), the figures embedded, and the
+/// input folders.
 std::string report_text(const std::vector<RunInput>& runs, const std::vector<Trajectory>& trs,
                         const std::vector<Figure>& figs, const std::string& title);
 

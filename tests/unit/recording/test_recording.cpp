@@ -96,12 +96,52 @@ TEST(Recording, ASidesOwnFileHoldsThatSideOnly) {
   std::filesystem::remove(path);
 }
 
+// The scenario as resolved at the run's start (its name and windows) round-trips; a header
+// written without it reads as such, so that the report knows to fall back.
+TEST(Recording, TheScenarioSummaryRoundTripsAndItsAbsenceIsKnown) {
+  const std::string path = temp_path("rec-summary");
+  HeaderInfo h = header();
+  h.has_scenario_summary = true;
+  h.scenario_name = "case3_environment_contact";
+  h.scenario_windows = {{2.0, 8.0, "contact (passive)"}, {40.0, 48.0, "contact (non-passive)"}};
+  {
+    Writer w(path, h);
+    w.write(probe_record(0.0));
+  }
+  Contents c = read(path);
+  EXPECT_TRUE(c.header.has_scenario_summary);
+  EXPECT_EQ(c.header.scenario_name, "case3_environment_contact");
+  ASSERT_EQ(c.header.scenario_windows.size(), 2u);
+  EXPECT_EQ(c.header.scenario_windows[1].t_start_s, 40.0);
+  EXPECT_EQ(c.header.scenario_windows[1].t_end_s, 48.0);
+  EXPECT_EQ(c.header.scenario_windows[1].kind, "contact (non-passive)");
+
+  // A scenario with no windows still has its (empty) summary.
+  h.scenario_windows.clear();
+  {
+    Writer w(path, h);
+  }
+  c = read(path);
+  EXPECT_TRUE(c.header.has_scenario_summary);
+  EXPECT_TRUE(c.header.scenario_windows.empty());
+
+  // Written without one (as before the header carried it): none.
+  {
+    Writer w(path, header());
+  }
+  c = read(path);
+  EXPECT_FALSE(c.header.has_scenario_summary);
+  EXPECT_TRUE(c.header.scenario_name.empty());
+  std::filesystem::remove(path);
+}
+
 // A recording made before the field table (format 1, old field names: qm, fh, dtm, ...) reads
 // into the same records; its values are those of the trajectory.csv written with it.
 TEST(Recording, Format1RecordingsStillRead) {
   const std::string dir = TELEOP_SOURCE_DIR "/tests/data/format1/";
   const Contents c = read(dir + "recording.pb");
   EXPECT_EQ(c.header.format_version, 1);
+  EXPECT_FALSE(c.header.has_scenario_summary);
   EXPECT_TRUE(c.complete);
   ASSERT_EQ(c.steps.size(), 50u);
   std::ifstream csv(dir + "trajectory.csv");

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/core/version.hpp"
@@ -9,9 +11,31 @@
 
 namespace teleop::metrics {
 
+/// The scenario's time windows, as the report shades them: the operator's pushes ("operator"),
+/// the contacts ("contact (passive)", "contact (non-passive)") and the links' outages
+/// ("outage, forward", "outage, backward"), in that order.
+inline std::vector<recording::ScenarioWindow> scenario_windows(const config::Scenario& sc) {
+  std::vector<recording::ScenarioWindow> ev;
+  for (const auto& w : sc.op.torque) ev.push_back({w.t_start_s, w.t_end_s, "operator"});
+  for (const auto& w : sc.op.impedance) ev.push_back({w.t_start_s, w.t_end_s, "operator"});
+  for (const auto& w : sc.environment.passive)
+    ev.push_back({w.t_start_s, w.t_end_s, "contact (passive)"});
+  for (const auto& w : sc.environment.torque)
+    ev.push_back({w.t_start_s, w.t_end_s, "contact (non-passive)"});
+  for (const auto& [dir, link] : {std::pair{"forward", &sc.network.forward.link},
+                                  std::pair{"backward", &sc.network.backward.link}}) {
+    if (link->outage.duration_s > 0.0) {
+      ev.push_back({link->outage.start_s, link->outage.start_s + link->outage.duration_s,
+                    std::string("outage, ") + dir});
+    }
+  }
+  return ev;
+}
+
 /// The header for a run of `sc` by `producer` ("teleop-sim", "teleop-master", ...): the scenario,
 /// its controller, step and metric settings, this build's version; seed = the forward link's,
-/// start 0 (the sides set both to theirs).
+/// start 0 (the sides set both to theirs); the scenario as resolved (its name and
+/// scenario_windows), which the report reads instead of parsing the scenario text again.
 inline recording::HeaderInfo recording_header(const config::Scenario& sc,
                                               const std::string& producer) {
   recording::HeaderInfo h;
@@ -27,6 +51,9 @@ inline recording::HeaderInfo recording_header(const config::Scenario& sc,
   h.settle_tol_rad = sc.metrics.settle_tol_rad;
   h.bound_limit = sc.metrics.bound_limit;
   h.log_period_s = sc.simulation.log_period_s;
+  h.has_scenario_summary = true;
+  h.scenario_name = sc.name;
+  h.scenario_windows = scenario_windows(sc);
   return h;
 }
 

@@ -13,6 +13,12 @@
 
 namespace teleop::recording {
 
+/// One time window of the scenario (an operator's push, a contact, an outage) [s].
+struct ScenarioWindow {
+  double t_start_s = 0.0, t_end_s = 0.0;
+  std::string kind;  ///< "operator", "contact (passive)", "contact (non-passive)", "outage, forward"
+};
+
 /// What the header says about the run (mirrors recording.proto Header).
 struct HeaderInfo {
   std::string software_version;
@@ -29,6 +35,11 @@ struct HeaderInfo {
   /// The sides the steps hold: both (teleop-sim, a merged run) or the producer's.
   bool has_master = true, has_slave = true;
   int format_version = 2;  ///< as read: 1 for a recording made before the field table
+  /// The scenario as resolved when the run started (its name and windows), so that a report
+  /// never parses scenario_text again. False as read from a recording made before it.
+  bool has_scenario_summary = false;
+  std::string scenario_name;
+  std::vector<ScenarioWindow> scenario_windows;
 };
 
 /// Writes a recording. Not for the real-time thread (it serializes and does file I/O).

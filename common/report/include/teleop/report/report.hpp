@@ -114,6 +114,7 @@ int run_dash(std::size_t i);
 ///     names each run's label and colour);
 ///   - `report.md`: `title`, the runs' notes, the metrics table (one column per run; numbers
 ///     rounded for people, strings unquoted, null as n/a, an object as one row per key), the
+///     event windows of each run (kind, from, to; at most 10 of a kind, then how many more), the
 ///     figures embedded, and the runs with their colour and input folder.
 /// Every panel is at least 720 px wide, wider when its title needs it; a figure is as wide as a
 /// line of panels, wider when a word of its title would not fit; its title (`title`, then the
