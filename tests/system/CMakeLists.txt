@@ -41,9 +41,10 @@ teleop_system_test(test_report_cli TIMEOUT 120 LIBS teleop::recording
 teleop_system_test(test_networked TIMEOUT 200 SERIAL
   BINS teleop-master teleop-slave teleop-report)
 
-# --network FILE on teleop-sim and the sides: applies, resolves, refuses, hashes.
+# --network FILE on teleop-sim and the sides: applies, resolves, refuses, hashes; a pair given
+# a relative trace reported with its scenario's windows.
 teleop_system_test(test_network_override TIMEOUT 200 SERIAL LIBS teleop::recording
-  BINS teleop-sim teleop-master teleop-slave)
+  BINS teleop-sim teleop-master teleop-slave teleop-report)
 
 # P+d, wave variables and TDPA as two processes through the shims; different laws refuse.
 teleop_system_test(test_laws_pair TIMEOUT 200 SERIAL LIBS teleop::recording

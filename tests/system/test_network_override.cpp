@@ -2,7 +2,8 @@
 // replaces the scenario's before validation. It applies (delays, and the same bytes as the
 // scenario with the block written in), its relative trace paths resolve against FILE's directory,
 // a bad file exits 2 naming the file and the field, and the session digest covers it: two sides
-// given the same override match, different overrides refuse each other.
+// given the same override match, different overrides refuse each other. A pair given one with a
+// relative trace is reported from another directory with its scenario's windows.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -204,6 +205,42 @@ TEST(NetworkOverride, SessionDigestCoversTheOverride) {
   r = run_pair("one-sided", system_domain(2), "--network " + a.string(), "");
   EXPECT_EQ(r.master, 2) << r.output();
   EXPECT_EQ(r.slave, 2) << r.output();
+}
+
+// Case 3 as a pair given `--network` with a relative trace_file, reported from another
+// directory: the sides' recordings carry the scenario's windows, so the passive contact (2-8 s)
+// is listed in report.md and shaded on the figures, and nothing says the windows are lost.
+TEST(NetworkOverride, APairWithARelativeTraceIsReportedWithItsContactWindows) {
+  const fs::path d = fresh("pair-case3-trace");
+  std::string trace = "t_send_s,delay_s\n";
+  for (int k = 0; k <= 10; ++k) trace += std::to_string(k) + ",0.1\n";
+  write(d / "links" / "flat.csv", trace);
+  const fs::path net = write(d / "links" / "net.pbtxt",
+                             "network {\n  forward { trace_file: \"flat.csv\" }\n"
+                             "  backward { trace_file: \"flat.csv\" }\n}\n");
+  const std::string case3 = TELEOP_SOURCE_DIR "/deploy/scenarios/case3_environment_contact.pbtxt";
+  const std::string extra = "--quiet --wait-timeout 30 --duration 4 --network " + net.string();
+  const int dom = system_domain(4);
+  const PairResult p = teleop::testing::run_pair(
+      side_args(TELEOP_SLAVE_BIN, case3, dom, d / "run" / "slave", extra),
+      side_args(TELEOP_MASTER_BIN, case3, dom, d / "run" / "master", extra), d);
+  ASSERT_TRUE(p.ok()) << p.output();
+  for (const char* side : {"master", "slave"}) {
+    const teleop::recording::HeaderInfo h =
+        teleop::recording::read((d / "run" / side / "recording.pb").string()).header;
+    EXPECT_TRUE(h.has_scenario_summary) << side;
+    ASSERT_FALSE(h.scenario_windows.empty()) << side;
+    EXPECT_EQ(h.scenario_windows[0].kind, "contact (passive)") << side;
+  }
+  const CommandResult r = run_shell("cd / && " TELEOP_REPORT_BIN " " + (d / "run").string() +
+                                    " --out " + (d / "report").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("not marked"), std::string::npos) << r.output;
+  const std::string md = slurp(d / "report" / "report.md");
+  EXPECT_EQ(md.find("not marked"), std::string::npos) << md;
+  EXPECT_NE(md.find("| aftc-networked | contact (passive) | 2 | 8 |"), std::string::npos) << md;
+  EXPECT_NE(slurp(d / "report" / "plots.gp").find("set object rect from first 2, graph 0 to first "),
+            std::string::npos);
 }
 
 }  // namespace
