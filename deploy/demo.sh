@@ -3,7 +3,8 @@
 # Case 1 with the paper's jitter; then the report, and an offline replay of the run's recorded
 # per-packet delays in teleop-sim packet mode, compared with the networked trajectory.
 # Environment: SCENARIO (default Case 1), CONTROLLER (a law for both sides and the replay:
-# aftc, ftc, pd, wave, tdpa; default the scenario's), OUT (default out/demo).
+# aftc, ftc, pd, wave, tdpa; default the scenario's), DURATION (seconds, for both sides and the
+# replay; default the scenario's), OUT (default out/demo).
 set -euo pipefail
 build=${1:-build}
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -11,14 +12,15 @@ source "$here/lib/pair.sh"  # pair_start, pair_wait; stops both sides on Ctrl-C,
 source "$here/lib/monitor.sh"  # monitor_start, monitor_stop
 scenario=${SCENARIO:-deploy/scenarios/case1_free_motion.pbtxt}
 out=${OUT:-out/demo}
-law=()
-[ -z "${CONTROLLER:-}" ] || law=(--controller "$CONTROLLER")
+run=()  # the law and the duration, for both sides and the replay
+[ -z "${CONTROLLER:-}" ] || run+=(--controller "$CONTROLLER")
+[ -z "${DURATION:-}" ] || run+=(--duration "$DURATION")
 domain=$(pair_domain 100 199)  # a domain of its own: other runs on this host do not interfere
 
 rm -rf "$out"  # before either side starts: nothing writes here yet
 mkdir -p "$out/run"
 echo "demo: slave and master on 127.0.0.1, DDS domain $domain, scenario $scenario${CONTROLLER:+, controller $CONTROLLER}"
-common=(--scenario "$scenario" "${law[@]}" --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1)
+common=(--scenario "$scenario" "${run[@]}" --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1)
 
 # The live page (teleop-monitor, docs/monitor.md) beside the pair, on this host's loopback:
 # port TELEOP_MONITOR_PORT (default 8080), or any free one when that is taken. MONITOR=0: none.
@@ -57,12 +59,17 @@ network {
   backward { trace_file: "run/master/packets_in.csv" reorder: INDEPENDENT }
 }
 NET
-"$build/common/tools/teleop-sim" --scenario "$scenario" "${law[@]}" \
+"$build/common/tools/teleop-sim" --scenario "$scenario" "${run[@]}" \
   --network "$out/replay-network.pbtxt" --out "$out/replay-run" -q
 
 "$build/common/tools/teleop-report" "$out/run" "$out/replay-run" --out "$out" \
   --label networked --label replay \
   --title "$(basename "$scenario" .pbtxt)${CONTROLLER:+, $CONTROLLER} over Fast DDS through the netem shim, and its offline replay"
-"$build/common/tools/teleop-compare" "$out/networked" "$out/replay" > "$out/replay_vs_networked.json"
-echo "demo: networked vs offline replay: $(cat "$out/replay_vs_networked.json")"
-echo "demo: report in $out/report.md (figures $out/*.png; metrics $out/networked/metrics.json, $out/replay/metrics.json)"
+# The replay against the networked run in words; the figures in replay_vs_networked.json.
+said=$("$build/common/tools/teleop-compare" "$out/networked" "$out/replay" \
+  --json "$out/replay_vs_networked.json" --label "the networked run" --label replay)
+echo "demo: report in $out/report.md (figures $out/*.png; metrics $out/networked/metrics.json, $out/replay/metrics.json; the comparison $out/replay_vs_networked.json)"
+if [ -n "${MONITOR_URL:-}" ]; then
+  echo "demo: the live page of the run was $MONITOR_URL (teleop-monitor, stopped with the demo)"
+fi
+echo "demo: $said"

@@ -32,9 +32,10 @@ teleop_system_test(test_sim_cases TIMEOUT 300 LIBS teleop::recording
 include(${CMAKE_CURRENT_SOURCE_DIR}/deploy_tests.cmake OPTIONAL)
 
 # teleop-report on a networked run whose master ended early (recordings split from teleop-sim's)
-# and on Case 3: warnings, the survivor's safety figures, event bands, the default title.
+# and on Case 3: warnings, the survivor's safety figures, event bands, the default title; where
+# the windows come from (the recording's header, an older recording's text); teleop-compare.
 teleop_system_test(test_report_cli TIMEOUT 120 LIBS teleop::recording
-  BINS teleop-sim teleop-report)
+  BINS teleop-sim teleop-report teleop-compare)
 
 # The pair on loopback through the shim: Case 1, the clock offset, DDS-Security, long delays,
 # figures without data, refusals and bad command lines.

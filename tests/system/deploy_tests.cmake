@@ -61,6 +61,18 @@ foreach(kind lib soak netns)
     REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>;$<TARGET_FILE:teleop-report>")
 endforeach()
 
+# demo_script: deploy/demo.sh (make demo's run) on Case 3 for 6 s from the checkout's top
+#   directory: no "does not load" / "not marked", the passive contact listed in report.md for the
+#   networked run and its replay (whose trace_file is relative to its own file), the last line
+#   the comparison in words, the live page's address before the run and among the last lines
+#   (tests/system/demo_test.sh; about 25 s).
+add_test(NAME demo_script
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh
+          ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/demo_script)
+set_tests_properties(demo_script PROPERTIES
+  LABELS system TIMEOUT 180 RUN_SERIAL TRUE
+  REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>;$<TARGET_FILE:teleop-sim>;$<TARGET_FILE:teleop-report>;$<TARGET_FILE:teleop-compare>")
+
 add_test(NAME compose_demo
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compose_demo_test.sh ${CMAKE_CURRENT_BINARY_DIR}/compose_demo)
 set_tests_properties(compose_demo PROPERTIES

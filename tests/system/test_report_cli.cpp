@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -234,6 +235,48 @@ TEST(ReportCli, OlderRecordingsTakeTheirWindowsFromTheScenarioTextOrSaySoInRepor
       << md;
   EXPECT_NE(r.output.find("are not marked"), std::string::npos) << "and on stderr\n" << r.output;
   EXPECT_NE(event_rows(md).find("| aftc | none | | |"), std::string::npos) << md;
+}
+
+// teleop-compare: JSON on stdout as before; with --json FILE the same JSON into FILE and the
+// comparison in words on stdout (make demo's last line), its percentage the JSON's ratio.
+TEST(ReportCli, TeleopCompareSaysItInWordsAndKeepsItsJson) {
+  const fs::path a = case3("compare-aftc");
+  const fs::path b = kOut / "compare-ftc";
+  fs::remove_all(b);
+  auto r = run_shell(std::string(TELEOP_SIM_BIN) +
+                     " --scenario " TELEOP_SOURCE_DIR
+                     "/deploy/scenarios/case3_environment_contact.pbtxt --duration 6 "
+                     "--controller ftc -q --out " +
+                     b.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string ab = " " + a.string() + " " + b.string();
+  r = run_shell(TELEOP_COMPARE_BIN + ab);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string json_text = r.output;
+  EXPECT_EQ(json_text.rfind("{\"rows\": 600, \"from_s\": 0, \"max_diff_rad\": ", 0), 0u)
+      << json_text;
+  const teleop::json::Json j = teleop::json::JsonParser(json_text).parse();
+
+  const fs::path file = kOut / "compare.json";
+  r = run_shell(TELEOP_COMPARE_BIN + ab + " --json " + file.string() +
+                " --label 'the aftc run' --label ftc");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(slurp(file), json_text) << "the same JSON, in the file";
+  char pct[32];
+  std::snprintf(pct, sizeof pct, "%.1f %%", 100.0 * j["rms_diff_over_rms_error"].num());
+  EXPECT_EQ(r.output.rfind(std::string("ftc differs from the aftc run by ") + pct +
+                               " of the RMS error (RMS difference ",
+                           0),
+            0u)
+      << r.output;
+  EXPECT_NE(r.output.find("; 600 rows from t = 0 s)\n"), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line";
+
+  // Without --label: the folders' names.
+  r = run_shell(TELEOP_COMPARE_BIN + ab + " --json " + file.string() + " --from 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.rfind("compare-ftc differs from compare-aftc by ", 0), 0u) << r.output;
+  EXPECT_NE(r.output.find("rows from t = 2 s)"), std::string::npos) << r.output;
 }
 
 // Case 1 for 5 s under `law` from teleop-sim, into kOut/laws/law.
