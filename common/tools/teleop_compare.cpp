@@ -110,8 +110,8 @@ int compare(const Args& args) {
     if (!p.has_filename()) p = p.parent_path();
     return p.filename().string();
   };
-  std::printf("%s\n", sentence(name(0, args.a_dir), name(1, args.b_dir), n, args.from_s,
-                                max_diff, rms_diff, rms_a)
+  std::printf("%s\n", sentence(name(0, args.a_dir), name(1, args.b_dir), n, args.from_s, max_diff,
+                               rms_diff, rms_a)
                           .c_str());
   return 0;
 }

@@ -239,8 +239,9 @@ TEST(NetworkOverride, APairWithARelativeTraceIsReportedWithItsContactWindows) {
   const std::string md = slurp(d / "report" / "report.md");
   EXPECT_EQ(md.find("not marked"), std::string::npos) << md;
   EXPECT_NE(md.find("| aftc-networked | contact (passive) | 2 | 8 |"), std::string::npos) << md;
-  EXPECT_NE(slurp(d / "report" / "plots.gp").find("set object rect from first 2, graph 0 to first "),
-            std::string::npos);
+  EXPECT_NE(
+      slurp(d / "report" / "plots.gp").find("set object rect from first 2, graph 0 to first "),
+      std::string::npos);
 }
 
 }  // namespace

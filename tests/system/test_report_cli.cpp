@@ -149,7 +149,8 @@ TEST(ReportCli, ARunWithARelativeTraceIsReportedFromAnywhereWithItsWindows) {
                      "/deploy/scenarios/case3_environment_contact.pbtxt --duration 6 "
                      "--network links/net.pbtxt --out run -q");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const teleop::recording::Contents c = teleop::recording::read((d / "run" / "recording.pb").string());
+  const teleop::recording::Contents c =
+      teleop::recording::read((d / "run" / "recording.pb").string());
   EXPECT_TRUE(c.header.has_scenario_summary);
   EXPECT_EQ(c.header.scenario_name, "case3_environment_contact");
   ASSERT_EQ(c.header.scenario_windows.size(), 2u);
@@ -194,7 +195,8 @@ TEST(ReportCli, OlderRecordingsTakeTheirWindowsFromTheScenarioTextOrSaySoInRepor
     h.has_scenario_summary = false;
     h.scenario_windows.clear();
     // As make demo's replay had it: a trace relative to a directory that is not the scenario's.
-    const std::size_t forward = h.scenario_text.find("forward {", h.scenario_text.find("\nnetwork {"));
+    const std::size_t forward =
+        h.scenario_text.find("forward {", h.scenario_text.find("\nnetwork {"));
     ASSERT_NE(forward, std::string::npos) << h.scenario_text;
     h.scenario_text.insert(forward + 9, "\n    trace_file: \"run/slave/packets_in.csv\"");
   });

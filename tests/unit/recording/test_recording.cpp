@@ -118,17 +118,13 @@ TEST(Recording, TheScenarioSummaryRoundTripsAndItsAbsenceIsKnown) {
 
   // A scenario with no windows still has its (empty) summary.
   h.scenario_windows.clear();
-  {
-    Writer w(path, h);
-  }
+  { Writer w(path, h); }
   c = read(path);
   EXPECT_TRUE(c.header.has_scenario_summary);
   EXPECT_TRUE(c.header.scenario_windows.empty());
 
   // Written without one (as before the header carried it): none.
-  {
-    Writer w(path, header());
-  }
+  { Writer w(path, header()); }
   c = read(path);
   EXPECT_FALSE(c.header.has_scenario_summary);
   EXPECT_TRUE(c.header.scenario_name.empty());

@@ -16,7 +16,8 @@ namespace teleop::recording {
 /// One time window of the scenario (an operator's push, a contact, an outage) [s].
 struct ScenarioWindow {
   double t_start_s = 0.0, t_end_s = 0.0;
-  std::string kind;  ///< "operator", "contact (passive)", "contact (non-passive)", "outage, forward"
+  /// "operator", "contact (passive)", "contact (non-passive)", "outage, forward", ...
+  std::string kind;
 };
 
 /// What the header says about the run (mirrors recording.proto Header).
