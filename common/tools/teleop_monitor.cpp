@@ -60,6 +60,9 @@ void add_options(CLI::App& app, Args& a) {
   app.add_option("--client-queue", a.so.client_queue,
                  "frames waiting per client before the oldest is dropped")
       ->check(CLI::Range(1, 1000));
+  app.add_option("--backfill", a.so.backfill_s,
+                 "seconds of frames a new client gets first (its plots' whole window)")
+      ->check(CLI::Range(0.0, 60.0));
   app.add_option("--silence", a.vo.silence_s,
                  "seconds without a sample before a side shows 'no data'")
       ->check(CLI::Range(0.05, 60.0));

@@ -76,11 +76,13 @@ teleop_system_test(test_hostile TIMEOUT 200 SERIAL LIBS teleop::recording
 # its hook (#teleop-state, #teleop-history) against the recording, screenshots of the running
 # pair and of the hold (docs/img/ with MONITOR_SCREENSHOTS=DIR). monitor_secured: with
 # DDS-Security, the 'monitor' identity reads the pair, a monitor without credentials sees nothing.
-# About 35, 40 and 20 s.
+# monitor_late: Case 1 and the 3-DOF experiment, a client (and the page in Chromium) connecting at
+# t = 12 s gets the last 10 s first; each side's link lengths; lost 0 vs superseded > 0; no clock
+# offset in assume_synchronized mode; screenshots (MONITOR_SCREENSHOTS=DIR). About 35, 40, 20, 60 s.
 add_executable(teleop-ws-probe teleop_ws_probe.cpp)
 target_link_libraries(teleop-ws-probe PRIVATE teleop::core teleop::recording Boost::headers
                                               Threads::Threads CLI11::CLI11 teleop::warnings)
-foreach(kind live browser secured)
+foreach(kind live browser secured late)
   add_test(NAME monitor_${kind}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/monitor_test.sh ${kind} ${PROJECT_BINARY_DIR}
             ${CMAKE_CURRENT_BINARY_DIR}/monitor_${kind})

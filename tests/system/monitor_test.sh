@@ -16,19 +16,27 @@
 #   the hold; what the page shows (its #teleop-state and #teleop-history hook) is checked, and
 #   screenshots are written (into MONITOR_SCREENSHOTS=DIR too, e.g. docs/img). Skips (77) when
 #   chromium is not installed (deploy/bootstrap.sh installs it).
+# late: for Case 1 and the 3-DOF experiment, a client that connects 12 s into the run: its first
+#   message is the monitor's last window (backfill, >= 9.5 s of session time); each side's frames
+#   carry its plant's link lengths from its digest (Case 1: 1 m, 2 m; 3-DOF: 1, 1, 0.5 m); lost
+#   (never arrived) is 0 like the slave's own loss_in (the paper channel drops nothing) while
+#   superseded (arrived, not used) is not; no clock offset in assume_synchronized mode. With
+#   chromium (else that part is skipped), the page opened late shows the full window, the link
+#   lengths, "0.0 %" lost; screenshots monitor_case1.png, monitor_3dof.png (into
+#   MONITOR_SCREENSHOTS=DIR too, e.g. docs/img).
 # secured: a shorter run with DDS-Security (deploy/security/make-pki.sh credentials, each side its
 #   own --security-dir): a monitor with the read-only `monitor` identity sees both sides and the
 #   session, its frames agree with the recording; a monitor without credentials, started at the
 #   same time, sees nothing. No kill, no clients.
 # Exit 0 when every check holds, 1 otherwise, 2 on bad usage.
 set -euo pipefail
-kind=${1:?usage: monitor_test.sh live|browser|secured BUILD_DIR OUT_DIR}
-build=$(cd "${2:?usage: monitor_test.sh live|browser|secured BUILD_DIR OUT_DIR}" && pwd)
-out=${3:?usage: monitor_test.sh live|browser|secured BUILD_DIR OUT_DIR}
+kind=${1:?usage: monitor_test.sh live|browser|secured|late BUILD_DIR OUT_DIR}
+build=$(cd "${2:?usage: monitor_test.sh live|browser|secured|late BUILD_DIR OUT_DIR}" && pwd)
+out=${3:?usage: monitor_test.sh live|browser|secured|late BUILD_DIR OUT_DIR}
 me=monitor_$kind
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 repo=$(cd "$here/../.." && pwd)
-case $kind in live|browser|secured) ;; *) echo "$me: expected live, browser or secured, got '$kind'" >&2; exit 2 ;; esac
+case $kind in live|browser|secured|late) ;; *) echo "$me: expected live, browser, secured or late, got '$kind'" >&2; exit 2 ;; esac
 chromium_bin=$(command -v chromium || command -v chromium-browser || true)
 if [ "$kind" = browser ] && [ -z "$chromium_bin" ]; then
   echo "$me: skipped: chromium is not installed (deploy/bootstrap.sh installs Debian's chromium)"
@@ -99,6 +107,88 @@ if [ "$kind" = secured ]; then
     --tol 0.05 > "$out/compare.json"; then cmp_ok=0; else cmp_ok=1; fi
   cat "$out/compare.json"
   check "its q_s against the recording at the same step, within 0.05 rad" test "$cmp_ok" -eq 0
+  [ "$fail" -eq 0 ] && echo "$me: all checks passed"
+  exit "$fail"
+fi
+
+if [ "$kind" = late ]; then
+  # late_run NAME SCENARIO LINKS: one pair, the monitor started before it, everything read late.
+  late_run() {
+    local name=$1 scenario=$2 links=$3 dir=$out/$1 t= devtools= chromium_pid=
+    mkdir -p "$dir/run"
+    monitor_start "$dir/monitor.log" "$monitor_bin" --domain "$domain" --peer 127.0.0.1 \
+      --interface 127.0.0.1 --listen 127.0.0.1:0 || { cat "$dir/monitor.log" >&2; return 1; }
+    local port=$MONITOR_PORT
+    local common=(--scenario "$repo/deploy/scenarios/$scenario.pbtxt" --domain "$domain"
+                  --peer 127.0.0.1 --interface 127.0.0.1 --duration 24 --wait-timeout 30)
+    pair_start slave "$dir/run/slave.log" "$build/slave/teleop-slave" "${common[@]}" --out "$dir/run/slave"
+    pair_start master "$dir/run/master.log" "$build/master/teleop-master" "${common[@]}" --out "$dir/run/master"
+    check "$name: the monitor sees both sides running and the session" \
+      "$probe" wait --port "$port" --timeout 40 --expect master.data=true --expect slave.data=true \
+      --expect session.scenario="$scenario" > "$dir/frame-running.json"
+    for _ in $(seq 1 400); do  # session time 12 s: the window has been full for 2 s
+      t=$("$probe" get --port "$port" | sed -n 's/.*"t_s": \([0-9.]*\).*/\1/p')
+      ge "${t:-0}" 12 && break
+      sleep 0.05
+    done
+    echo "$me: $name: connecting late, at t = $t s"
+    check "$name: a client connecting at t = $t s first gets the last window (backfill)" \
+      "$probe" backfill --port "$port" --out "$dir/backfill.json" > "$dir/backfill-summary.json"
+    cat "$dir/backfill-summary.json"
+    local span
+    span=$(sed -n 's/.*"span_s": \([0-9.]*\).*/\1/p' "$dir/backfill-summary.json")
+    check "$name: the backfill spans the whole 10 s window ($span s >= 9.5)" ge "${span:-0}" 9.5
+    check "$name: each side's frames carry its plant's link lengths $links (from its digest)" \
+      "$probe" wait --port "$port" --timeout 5 --expect master.link_length_m="$links" \
+      --expect slave.link_length_m="$links" > "$dir/frame-links.json"
+    check "$name: nothing lost on the paper channel (fwd.loss = bwd.loss = 0)" \
+      "$probe" wait --port "$port" --timeout 5 --expect fwd.loss=0 --expect bwd.loss=0 \
+      > "$dir/frame-loss.json"
+    local sup
+    sup=$(sed -n 's/.*"fwd": {[^}]*"superseded": \([0-9.e-]*\).*/\1/p' "$dir/frame-loss.json")
+    check "$name: but samples superseded (fwd.superseded $sup > 0.05: the jitter reorders)" ge "${sup:-0}" 0.05
+    check "$name: no clock offset shown in assume_synchronized mode (offset_ms null)" \
+      "$probe" wait --port "$port" --timeout 5 --expect clock.mode=assume_synchronized \
+      --expect clock.offset_ms=null > /dev/null
+    if [ -n "$chromium_bin" ]; then
+      "$chromium_bin" --headless --no-sandbox --disable-gpu --hide-scrollbars --no-first-run \
+        --user-data-dir="$dir/chromium-profile" --window-size=1280,900 \
+        --remote-debugging-address=127.0.0.1 --remote-debugging-port=0 \
+        "http://127.0.0.1:$port/" > "$dir/chromium.log" 2>&1 &
+      chromium_pid=$!
+      for _ in $(seq 1 300); do
+        devtools=$(sed -n 's|^DevTools listening on ws://127.0.0.1:\([0-9]*\)/.*|\1|p' "$dir/chromium.log")
+        [ -n "$devtools" ] && break
+        sleep 0.1
+      done
+      local ds="document.getElementById('teleop-state').dataset"
+      check "$name: the page opened late shows the full window, the link lengths, 0.0 % lost" \
+        "$probe" page --devtools "$devtools" --timeout 30 \
+        --wait-js "+$ds.frames > 20 && +$ds.backfilled > 400 && +$ds.histSpan >= 9.5 && $ds.linkM == '${links//[\[\]]/}' && $ds.lostFwdText == '0.0 %'" \
+        --js "JSON.stringify($ds)" --screenshot "$dir/monitor_$name.png" > "$dir/page-state.json"
+      check "$name: a screenshot of the page (monitor_$name.png)" test -s "$dir/monitor_$name.png"
+      kill -TERM "$chromium_pid" 2>/dev/null || true
+      wait "$chromium_pid" 2>/dev/null || true
+    else
+      echo "$me: $name: the page part skipped (no chromium)"
+    fi
+    local rc=0
+    pair_wait --timeout 90 || rc=$?
+    check "$name: the pair ran to its end" test "$rc" -eq 0
+    monitor_stop
+    check "$name: SIGTERM: the monitor exits 0 ($MONITOR_RC)" test "$MONITOR_RC" -eq 0
+    local loss_in
+    loss_in=$(sed -n 's/.*"loss_in": \([0-9.e-]*\).*/\1/p' "$dir/run/slave/side.json")
+    check "$name: the slave's own loss_in ($loss_in) is 0 too" test "$loss_in" = 0
+  }
+  pair_at_exit monitor_stop
+  late_run case1 case1_free_motion "[1,2]"
+  late_run 3dof experiment_3dof "[1,1,0.5]"
+  if [ -n "${MONITOR_SCREENSHOTS:-}" ] && [ -n "$chromium_bin" ]; then
+    mkdir -p "$MONITOR_SCREENSHOTS"
+    cp "$out/case1/monitor_case1.png" "$out/3dof/monitor_3dof.png" "$MONITOR_SCREENSHOTS/"
+    echo "$me: screenshots copied into $MONITOR_SCREENSHOTS"
+  fi
   [ "$fail" -eq 0 ] && echo "$me: all checks passed"
   exit "$fail"
 fi

@@ -2,7 +2,11 @@
 //   get     --port P [--path /frame.json]         prints the body (exit 1 unless HTTP 200)
 //   wait    --port P --expect KEY=VALUE ... [--timeout S]
 //           polls /frame.json every 50 ms until every KEY (dotted path, e.g. master.data,
-//           slave.mode) has VALUE; prints the frame; exit 1 on timeout
+//           slave.mode) has VALUE (an array as [1,2]); prints the frame; exit 1 on timeout
+//   backfill --port P [--out JSON]
+//           connects to /ws as a new client and reads its first message (the monitor's last
+//           window, "backfill"); prints one JSON line: its type, its frames, how many of them
+//           have data and the session time they span; writes the message to JSON
 //   watch   --port P --clients N --stalled K --seconds S [--frames-out CSV]
 //           N WebSocket clients that read (each sends some junk the monitor must ignore) and K
 //           that stop reading after their first frame, for S s; prints one JSON line: each
@@ -98,9 +102,58 @@ std::string at(const Json& j, const std::string& path) {
     }
     case Json::Type::kString:
       return cur->str;
+    case Json::Type::kArray: {
+      std::string out = "[";
+      for (const Json& e : cur->array) {
+        char b[64];
+        std::snprintf(b, sizeof b, "%g", e.type == Json::Type::kNumber ? e.number : NAN);
+        out += (out.size() > 1 ? "," : "") + std::string(b);
+      }
+      return out + "]";
+    }
     default:
       return "<composite>";
   }
+}
+
+int cmd_backfill(const Target& t, const std::string& out) {
+  std::string text;
+  try {
+    net::io_context ioc;
+    tcp::resolver resolver(ioc);
+    websocket::stream<tcp::socket> ws(ioc);
+    ws.next_layer().connect(resolver.resolve(t.host, t.port).begin()->endpoint());
+    ws.read_message_max(64 << 20);
+    ws.handshake(t.host, "/ws");
+    beast::flat_buffer buf;
+    ws.read(buf);
+    text = beast::buffers_to_string(buf.data());
+    beast::error_code ec;
+    ws.next_layer().close(ec);
+  } catch (const std::exception& e) {
+    teleop::log::error("teleop-ws-probe backfill", "%s", e.what());
+    return 1;
+  }
+  if (!out.empty()) std::ofstream(out) << text;
+  const Json j = teleop::json::parse_json(text);
+  const std::string type = j.has("type") ? j["type"].str : "";
+  long frames = 0, with_data = 0;
+  double t_first = NAN, t_last = NAN;
+  if (type == "backfill") {
+    for (const Json& f : j["frames"].array) {
+      ++frames;
+      if (f["t_s"].type != Json::Type::kNumber || !(f["master"]["data"].b || f["slave"]["data"].b))
+        continue;
+      ++with_data;
+      if (std::isnan(t_first)) t_first = f["t_s"].num();
+      t_last = f["t_s"].num();
+    }
+  }
+  std::printf(
+      "{\"type\": \"%s\", \"frames\": %ld, \"with_data\": %ld, \"t_first_s\": %.3f, "
+      "\"t_last_s\": %.3f, \"span_s\": %.3f}\n",
+      type.c_str(), frames, with_data, t_first, t_last, t_last - t_first);
+  return type == "backfill" ? 0 : 1;
 }
 
 int cmd_wait(const Target& t, const std::vector<std::string>& expect, double timeout_s) {
@@ -181,6 +234,14 @@ int cmd_watch(const Target& t, int clients, int stalled, double seconds,
           ws.read(buf);
           const std::string text = beast::buffers_to_string(buf.data());
           buf.consume(buf.size());
+          // The first message is the monitor's window so far (one "backfill"), not a frame.
+          if (text.rfind("{\"type\": \"backfill\"", 0) == 0) {
+            if (!reads) {
+              while (!stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+              break;
+            }
+            continue;
+          }
           const double now = since();
           if (r.frames == 0) r.first_s = now;
           r.last_s = now;
@@ -406,13 +467,16 @@ int main(int argc, char** argv) {
   auto* wa = app.add_subcommand("watch", "WebSocket clients, some of them stalled");
   auto* cmp = app.add_subcommand("compare", "frames against the slave's recording");
   auto* pg = app.add_subcommand("page", "drive a headless Chromium (DevTools protocol)");
+  auto* bf = app.add_subcommand("backfill", "a new WebSocket client's first message");
+  std::string bf_out;
+  bf->add_option("--out", bf_out, "write the message here");
   std::string devtools, wait_js, js, png;
   pg->add_option("--devtools", devtools, "Chromium's --remote-debugging-port")->required();
   pg->add_option("--wait-js", wait_js, "wait until this JavaScript expression is true");
   pg->add_option("--timeout", timeout_s, "seconds");
   pg->add_option("--js", js, "print this JavaScript expression's value");
   pg->add_option("--screenshot", png, "write a PNG of the page");
-  for (auto* s : {g, w, wa}) {
+  for (auto* s : {g, w, wa, bf}) {
     s->add_option("--host", t.host, "monitor address");
     s->add_option("--port", t.port, "monitor port")->required();
   }
@@ -438,6 +502,7 @@ int main(int argc, char** argv) {
   }
   if (*w) return cmd_wait(t, expect, timeout_s);
   if (*wa) return cmd_watch(t, clients, stalled, seconds, frames_out);
+  if (*bf) return cmd_backfill(t, bf_out);
   if (*pg) {
     try {
       return cmd_page(devtools, wait_js, timeout_s, js, png);

@@ -11,6 +11,7 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 #include <vector>
 
@@ -134,11 +135,46 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   std::vector<std::weak_ptr<WsSession>> clients;
   std::uint64_t dropped_gone = 0;  // frames dropped for clients that have left
   Frame latest;
+  // The last backfill_s of frames, oldest first from `ring_next` once full: a fixed ring, so the
+  // monitor holds at most rate x backfill_s frames however long it runs.
+  std::vector<Frame> ring;
+  std::size_t ring_cap = 0, ring_next = 0;
   int stop_signal = 0;
   bool stopping = false;
 
   Impl(const ServerOptions& o, SessionView& v, std::function<FrameExtras()> e)
-      : opt(o), view(v), extras(std::move(e)) {}
+      : opt(o), view(v), extras(std::move(e)) {
+    const double n = std::ceil(o.rate_hz * o.backfill_s);
+    ring_cap = n > 0 ? static_cast<std::size_t>(n) : 0;
+    ring.reserve(ring_cap);
+  }
+
+  void keep(const Frame& f) {
+    if (ring_cap == 0) return;
+    if (ring.size() < ring_cap) {
+      ring.push_back(f);
+    } else {
+      ring[ring_next] = f;
+      ring_next = (ring_next + 1) % ring.size();
+    }
+  }
+
+  // {"type": "backfill", "frames": [oldest, ..., newest]}: the kept frames in one message; null
+  // when none is kept yet.
+  Frame backfill() const {
+    if (ring.empty()) return nullptr;
+    std::size_t bytes = 64;
+    for (const Frame& f : ring) bytes += f->size() + 1;
+    auto out = std::make_shared<std::string>();
+    out->reserve(bytes);
+    *out += "{\"type\": \"backfill\", \"frames\": [";
+    for (std::size_t k = 0; k < ring.size(); ++k) {
+      *out += k ? "," : "";
+      *out += *ring[(ring_next + k) % ring.size()];
+    }
+    *out += "]}";
+    return out;
+  }
 
   int live_clients() {
     int n = 0;
@@ -194,7 +230,12 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
         auto ws = std::make_shared<WsSession>(stream.release_socket(), server->opt.client_queue);
         ws->start(req, [srv = server](const std::shared_ptr<WsSession>& c) {
           srv->clients.push_back(c);
-          if (srv->latest) c->push(srv->latest);
+          // The window so far first (its last frame is the newest), then the live stream.
+          if (Frame b = srv->backfill()) {
+            c->push(b);
+          } else if (srv->latest) {
+            c->push(srv->latest);
+          }
         });
         return;
       }
@@ -270,6 +311,7 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
     ex.dropped = dropped;
     latest = std::make_shared<const std::string>(
         view.frame(clock_ns(CLOCK_MONOTONIC), clock_ns(CLOCK_REALTIME), ex));
+    keep(latest);
     for (auto& c : live) c->push(latest);
   }
 

@@ -56,10 +56,6 @@ void SessionView::on_state(Side side, const transport::StateSample& s,
     return;
   }
   ++d.received;
-  if (s.echo_t_send_ns != 0 && s.echo_t_send_ns != d.last_echo_ns) {
-    ++d.fresh;
-    d.last_echo_ns = s.echo_t_send_ns;
-  }
   d.have = true;
   d.s = s;
   d.writer = writer;
@@ -158,6 +154,15 @@ struct SessionView::FrameBuilder {
     const SideData& d = k == 0 ? v.master_ : v.slave_;
     json::Object o;
     o.boolean("data", alive(d));
+    // The side's own plant, from its digest, so that the page draws the arm that runs.
+    if (d.digest && d.digest->dof >= 1 && d.digest->dof <= transport::kMaxJoints &&
+        d.digest->link_length_m[0] > 0) {
+      std::array<double, transport::kMaxJoints> len{};
+      std::copy(d.digest->link_length_m.begin(), d.digest->link_length_m.end(), len.begin());
+      o.raw("link_length_m", array(len, d.digest->dof));
+    } else {
+      o.raw("link_length_m", "null");
+    }
     if (d.have) {
       o.uinteger("seq", d.s.seq)
           .num("t_s", t_of(d))
@@ -209,28 +214,41 @@ struct SessionView::FrameBuilder {
         .num("delay_est_bwd_ms", delay_ms(v.master_, -1));
   }
 
-  // Per direction: the sender's steps over the window and how many of its samples the receiver
-  // used (a new echo); loss = 1 - used / sent.
+  // Per direction over the window, of the sender's steps (its samples sent): the shares its
+  // receiver's link dropped (lost: never arrived; the report's loss_fwd / loss_bwd) and that
+  // arrived but were not used (superseded: older than one already delivered, or refused), from
+  // the receiver's own counts in its samples. Unknown while the receiver is silent, was restarted
+  // within the window (its counts began again) or does not send its counts (an older side).
   void add_directions(json::Object& f) const {
     for (int k = 0; k < 2; ++k) {
       const int sender = k, receiver = 1 - k;
-      const double sent =
-          static_cast<double>(last.seq[sender]) - static_cast<double>(first.seq[sender]);
-      const double used = static_cast<double>(last.fresh[receiver] - first.fresh[receiver]);
-      const bool known = span_s > 0 && sent > 0;
+      const auto delta = [](std::uint64_t a, std::uint64_t b) {
+        return static_cast<double>(b) - static_cast<double>(a);
+      };
+      const double sent = delta(first.seq[sender], last.seq[sender]);
+      const double lost = delta(first.in_dropped[receiver], last.in_dropped[receiver]);
+      const double accepted = delta(first.in_accepted[receiver], last.in_accepted[receiver]);
+      const bool known = span_s > 0 && sent > 0 && lost >= 0 && accepted >= 0 &&
+                         lost + accepted > 0 && alive(receiver == 0 ? v.master_ : v.slave_);
       json::Object dir;
-      dir.num("rate_hz", known ? used / span_s : NAN)
-          .num("loss", known ? std::max(0.0, 1.0 - used / sent) : NAN);
+      dir.num("rate_hz", known ? accepted / span_s : NAN)
+          .num("loss", known ? std::min(1.0, lost / sent) : NAN)
+          .num("superseded", known ? std::clamp(1.0 - (lost + accepted) / sent, 0.0, 1.0) : NAN)
+          .num("sent_hz", span_s > 0 && sent > 0 ? sent / span_s : NAN);
       f.object(k == 0 ? "fwd" : "bwd", dir);
     }
   }
 
+  // The clock offset only where the sides estimate it (estimate mode): with the clocks assumed
+  // synchronized nobody applies one, and the echoes' "offset" is then half the difference of the
+  // two directions' delays (the link's asymmetry), not a clock fault.
   void add_clock(json::Object& f, const transport::ClockSyncEstimate& est) const {
+    const bool estimated = v.mode_ == transport::ClockMode::kEstimate && est.valid;
     json::Object clock;
     clock.str("mode", transport::to_string(v.mode_))
         .boolean("valid", est.valid)
-        .num("offset_ms", 1e-6 * static_cast<double>(est.measured_offset_ns))
-        .num("bound_ms", 1e-6 * static_cast<double>(est.asymmetry_bound_ns));
+        .num("offset_ms", estimated ? 1e-6 * static_cast<double>(est.measured_offset_ns) : NAN)
+        .num("bound_ms", estimated ? 1e-6 * static_cast<double>(est.asymmetry_bound_ns) : NAN);
     f.object("clock", clock);
   }
 
@@ -246,8 +264,9 @@ struct SessionView::FrameBuilder {
 void SessionView::advance_window(std::int64_t now_mono_ns) {
   ticks_.push_back(Tick{now_mono_ns,
                         {master_.received, slave_.received},
-                        {master_.fresh, slave_.fresh},
-                        {master_.s.seq, slave_.s.seq}});
+                        {master_.s.seq, slave_.s.seq},
+                        {master_.s.in_dropped, slave_.s.in_dropped},
+                        {master_.s.in_accepted, slave_.s.in_accepted}});
   const auto window_ns = static_cast<std::int64_t>(opt_.rate_window_s * 1e9);
   while (ticks_.size() > 2 && now_mono_ns - ticks_[1].mono_ns >= window_ns) ticks_.pop_front();
 }

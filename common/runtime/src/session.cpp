@@ -6,6 +6,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "teleop/core/log.hpp"
 #include "teleop/core/time.hpp"
@@ -52,6 +53,10 @@ transport::SessionDigest session_digest(const SideOptions& o, int dof) {
   mine.software_version = kVersion;
   mine.clock_mode = transport::to_string(o.clock_mode);
   mine.period_ns = static_cast<std::uint64_t>(std::llround(o.scenario.simulation.step_s * 1e9));
+  // What an observer needs to draw this side's arm.
+  const std::vector<double>& lengths = config::side_config(o.scenario, o.side).plant.length_m;
+  for (std::size_t k = 0; k < lengths.size() && k < mine.link_length_m.size(); ++k)
+    mine.link_length_m[k] = lengths[k];
   return mine;
 }
 

@@ -60,6 +60,7 @@ void to_idl(const SessionDigest& d, teleop::SessionInfo& s) {
   s.start_unix_ns(d.start_unix_ns);
   s.clock_mode(d.clock_mode.substr(0, 24));
   s.period_ns(d.period_ns);
+  for (std::size_t k = 0; k < d.link_length_m.size(); ++k) s.link_length_m()[k] = d.link_length_m[k];
 }
 
 }  // namespace
@@ -177,6 +178,11 @@ void Endpoint::publish(StateSample& s) {
     js.wave()[k] = s.wave[k];
     js.energy()[k] = s.energy[k];
   }
+  // For observers: how the incoming direction fared (lost on the link vs accepted here).
+  s.in_dropped = impl_->shim->stats().dropped;
+  s.in_accepted = impl_->accepted.load(std::memory_order_relaxed);
+  js.in_dropped(s.in_dropped);
+  js.in_accepted(s.in_accepted);
   impl_->state_writer->write(&js);
 }
 

@@ -123,6 +123,8 @@ StateSample from_idl(const teleop::JointState& js) {
     s.wave[k] = js.wave()[k];
     s.energy[k] = js.energy()[k];
   }
+  s.in_dropped = js.in_dropped();
+  s.in_accepted = js.in_accepted();
   return s;
 }
 
@@ -137,6 +139,7 @@ SessionDigest from_idl(const teleop::SessionInfo& s) {
   d.start_unix_ns = s.start_unix_ns();
   d.clock_mode = s.clock_mode();
   d.period_ns = s.period_ns();
+  for (std::size_t k = 0; k < d.link_length_m.size(); ++k) d.link_length_m[k] = s.link_length_m()[k];
   return d;
 }
 

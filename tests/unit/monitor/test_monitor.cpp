@@ -1,10 +1,16 @@
-// teleop-monitor's pieces without DDS or sockets: the JSON frame against the samples that made
-// it, decimation to the display tick, the delays and loss from the echo fields, the per-client
-// queue's dropping, and the page's test hook.
+// teleop-monitor's pieces without DDS: the JSON frame against the samples that made it,
+// decimation to the display tick, the delays from the echo fields, lost vs superseded samples from
+// the receivers' counts, each side's link lengths from its digest, the per-client queue's
+// dropping, the page's test hook, and (over a real socket) the backfill a new client gets first.
 #include <gtest/gtest.h>
 
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/websocket.hpp>
+#include <chrono>
 #include <cmath>
 #include <string>
+#include <thread>
 
 #include "teleop/core/json.hpp"
 #include "teleop/monitor/frame_queue.hpp"
@@ -145,6 +151,35 @@ TEST(MonitorFrame, AssumeSynchronizedShowsTheRawDelays) {
   const Json f = frame_at(v, s.t_recv_mono_ns);
   // The offset is in it, as the sides see it.
   EXPECT_NEAR(f["delay_est_fwd_ms"].num(), 340.0, 1e-6);
+  // Nobody estimates an offset in this mode: none is shown (the echoes' one would be half the
+  // links' asymmetry, read as a clock fault).
+  EXPECT_EQ(f["clock"]["mode"].str, "assume_synchronized");
+  EXPECT_EQ(f["clock"]["offset_ms"].type, Json::Type::kNull);
+  EXPECT_EQ(f["clock"]["bound_ms"].type, Json::Type::kNull);
+}
+
+TEST(MonitorFrame, EachSidesLinkLengthsFromItsDigest) {
+  SessionView v;
+  // Before any digest: not known (the page then draws equal links).
+  v.on_state(Side::kMaster, sample(1, 0, 0), kWriter);
+  EXPECT_EQ(frame_at(v, kMono0 + kMs)["master"]["link_length_m"].type, Json::Type::kNull);
+  auto m = digest("master");
+  m.link_length_m[0] = 1.0;
+  m.link_length_m[1] = 2.0;
+  m.link_length_m[2] = 9.0;  // beyond its dof: not shown
+  auto s = digest("slave");
+  s.dof = 3;
+  s.link_length_m[0] = 1.0;
+  s.link_length_m[1] = 1.0;
+  s.link_length_m[2] = 0.5;
+  v.on_session(m);
+  v.on_session(s);
+  const Json f = frame_at(v, kMono0 + kMs);
+  EXPECT_EQ(f["master"]["link_length_m"].numbers(), (std::vector<double>{1.0, 2.0}));
+  EXPECT_EQ(f["slave"]["link_length_m"].numbers(), (std::vector<double>{1.0, 1.0, 0.5}));
+  // A digest from an older side carries none.
+  v.on_session(digest("master"));
+  EXPECT_EQ(frame_at(v, kMono0 + kMs)["master"]["link_length_m"].type, Json::Type::kNull);
 }
 
 TEST(MonitorFrame, SafetyModesAndSilence) {
@@ -190,16 +225,20 @@ TEST(MonitorFrame, ScenarioTextIsEscaped) {
   EXPECT_EQ(f["session"]["scenario"].str, "a\"b\\c");
 }
 
-// 1 kHz samples, frames at 50 Hz: each frame carries the newest sample; rates and loss from the
-// window.
+// 1 kHz samples, frames at 50 Hz: each frame carries the newest sample; rates, lost and
+// superseded shares from the window.
 TEST(MonitorDecimation, OneFramePerTickWithTheNewestSample) {
   SessionView v;
   int frames = 0;
   std::uint64_t last_seq = 0;
   for (std::uint64_t k = 0; k < 3000; ++k) {
-    // The slave uses every other master sample (a new echo every 2 ms): forward loss 0.5.
+    // Of the master's samples the slave's link drops one in ten and its reader accepts two in
+    // five (the rest arrived after newer ones): forward lost 0.1, superseded 0.5. The master
+    // accepts every slave sample.
     StateSample m = sample(k, 0, kMs), s = sample(k, 0, kMs);
-    s.echo_t_send_ns = kUnix0 + static_cast<std::int64_t>(k / 2 * 2) * kMs;
+    s.in_dropped = k / 10;
+    s.in_accepted = k * 2 / 5;
+    m.in_accepted = k;
     v.on_state(Side::kMaster, m, kWriter);
     v.on_state(Side::kSlave, s, kWriter);
     if (k % 20 == 19) {
@@ -211,13 +250,45 @@ TEST(MonitorDecimation, OneFramePerTickWithTheNewestSample) {
       EXPECT_EQ(f["n"].num(), frames);
       if (k > 1100) {
         EXPECT_NEAR(f["master"]["rate_hz"].num(), 1000.0, 1.0);
-        EXPECT_NEAR(f["fwd"]["loss"].num(), 0.5, 0.01);
+        EXPECT_NEAR(f["fwd"]["loss"].num(), 0.1, 0.01);
+        EXPECT_NEAR(f["fwd"]["superseded"].num(), 0.5, 0.01);
         EXPECT_NEAR(f["bwd"]["loss"].num(), 0.0, 0.01);
-        EXPECT_NEAR(f["fwd"]["rate_hz"].num(), 500.0, 1.0);
+        EXPECT_NEAR(f["bwd"]["superseded"].num(), 0.0, 0.01);
+        EXPECT_NEAR(f["fwd"]["rate_hz"].num(), 400.0, 1.0);
+        EXPECT_NEAR(f["fwd"]["sent_hz"].num(), 1000.0, 1.0);
       }
     }
   }
   EXPECT_EQ(frames, 150);
+}
+
+// Lost and superseded are unknown, not 100 %, where the receiver's counts say nothing: it sends
+// none (an older side), or it restarted within the window (its counts began again).
+TEST(MonitorFrame, LostAndSupersededUnknownWithoutTheReceiversCounts) {
+  SessionView v;
+  const auto run = [&](std::uint64_t from, std::uint64_t to, bool counts, std::uint64_t base) {
+    Json f;
+    for (std::uint64_t k = from; k < to; ++k) {
+      StateSample m = sample(k, 0, kMs), s = sample(k, 0, kMs);
+      if (counts) s.in_accepted = k - base;
+      v.on_state(Side::kMaster, m, kWriter);
+      v.on_state(Side::kSlave, s, kWriter);
+      if (k % 20 == 19) f = frame_at(v, kMono0 + static_cast<std::int64_t>(k) * kMs);
+    }
+    return f;
+  };
+  Json f = run(0, 1500, false, 0);
+  EXPECT_EQ(f["fwd"]["loss"].type, Json::Type::kNull);
+  EXPECT_EQ(f["fwd"]["superseded"].type, Json::Type::kNull);
+  EXPECT_NEAR(f["fwd"]["sent_hz"].num(), 1000.0, 1.0);
+  f = run(1500, 3000, true, 0);
+  EXPECT_NEAR(f["fwd"]["loss"].num(), 0.0, 1e-9);
+  EXPECT_NEAR(f["fwd"]["superseded"].num(), 0.0, 0.01);
+  // The slave restarts: its counts start from 0 again.
+  f = run(3000, 3500, true, 3000);
+  EXPECT_EQ(f["fwd"]["superseded"].type, Json::Type::kNull);
+  f = run(3500, 5000, true, 3000);
+  EXPECT_NEAR(f["fwd"]["superseded"].num(), 0.0, 0.01);
 }
 
 TEST(MonitorFrame, ExtrasAreShown) {
@@ -257,6 +328,52 @@ TEST(FrameQueue, AtLeastOneSlot) {
   q.push(frame(2));
   EXPECT_EQ(*q.pop(), "2");
   EXPECT_EQ(q.dropped(), 1u);
+}
+
+// A real server on a loopback socket: a client that connects after the ring has filled gets the
+// last backfill_s of frames first, oldest first and without a gap, in one "backfill" message,
+// then the live frames from the next one on; the ring stays at rate x backfill_s frames.
+TEST(MonitorServer, ANewClientGetsTheWindowFirst) {
+  namespace net = boost::asio;
+  namespace websocket = boost::beast::websocket;
+  SessionView v;
+  teleop::monitor::ServerOptions o;
+  o.listen_port = 0;
+  o.rate_hz = 100;
+  o.backfill_s = 0.5;  // 50 frames
+  o.handle_signals = false;
+  teleop::monitor::Server server(o, v, nullptr);
+  std::thread net_thread([&] { server.run(); });
+  // 1.5 s of frames: three times the window.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  Json backfill, next;
+  try {
+    net::io_context ioc;
+    websocket::stream<net::ip::tcp::socket> ws(ioc);
+    ws.next_layer().connect({net::ip::make_address("127.0.0.1"), server.port()});
+    ws.handshake("127.0.0.1", "/ws");
+    boost::beast::flat_buffer buf;
+    ws.read(buf);
+    backfill = teleop::json::parse_json(boost::beast::buffers_to_string(buf.data()));
+    buf.consume(buf.size());
+    ws.read(buf);
+    next = teleop::json::parse_json(boost::beast::buffers_to_string(buf.data()));
+    ws.next_layer().close();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << e.what();
+  }
+  server.stop();
+  net_thread.join();
+  ASSERT_EQ(backfill["type"].str, "backfill");
+  const auto& fs = backfill["frames"].array;
+  ASSERT_EQ(fs.size(), 50u);
+  EXPECT_GT(fs.front()["n"].num(), 1.0);  // not the first frames: the ring wrapped
+  for (std::size_t k = 1; k < fs.size(); ++k) {
+    EXPECT_EQ(fs[k]["type"].str, "frame");
+    EXPECT_EQ(fs[k]["n"].num(), fs[k - 1]["n"].num() + 1) << k;
+  }
+  EXPECT_EQ(next["type"].str, "frame");
+  EXPECT_EQ(next["n"].num(), fs.back()["n"].num() + 1);
 }
 
 TEST(MonitorPage, IsSelfContainedAndHasTheHook) {

@@ -1,5 +1,6 @@
 // teleop-monitor's HTTP and WebSocket server (Boost.Beast): GET / is the page, GET /frame.json
-// the newest frame, /ws a WebSocket that streams one JSON frame per display tick. One thread
+// the newest frame, /ws a WebSocket that first sends the last backfill_s of frames in one message
+// and then streams one JSON frame per display tick. One thread
 // runs it (run()); the DDS listener threads only feed the SessionView.
 #pragma once
 
@@ -17,6 +18,9 @@ struct ServerOptions {
   std::uint16_t listen_port = 8080;  ///< 0: any free port (see Server::port())
   double rate_hz = 50.0;             ///< display ticks (frames) per second
   std::size_t client_queue = 8;      ///< frames waiting per client before the oldest is dropped
+  /// The last frames kept and sent to a new WebSocket client first, as one "backfill" message,
+  /// so that its plots show the whole window at once [s]; 0: none.
+  double backfill_s = 10.0;
   int max_clients = 64;              ///< more WebSocket clients are refused (503)
   bool handle_signals = true;        ///< SIGINT / SIGTERM end run() (caught from construction on)
 };

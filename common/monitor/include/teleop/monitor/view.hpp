@@ -63,13 +63,14 @@ class SessionView final : public transport::ObserverSink {
     transport::StateSample s;
     std::array<std::uint8_t, 12> writer{};
     std::uint64_t received = 0;  ///< samples taken from DDS and accepted
-    std::uint64_t fresh = 0;  ///< of those, how many brought a new echo (a new remote sample used)
-    std::int64_t last_echo_ns = 0;
     std::optional<transport::SessionDigest> digest;
   };
   struct Tick {
     std::int64_t mono_ns;
-    std::array<std::uint64_t, 2> received, fresh, seq;
+    std::array<std::uint64_t, 2> received, seq;
+    // The receivers' own counts of their incoming direction (from their newest samples): samples
+    // their link dropped, samples their reader accepted.
+    std::array<std::uint64_t, 2> in_dropped, in_accepted;
   };
   SideData& data(Side side) { return side == Side::kMaster ? master_ : slave_; }
   // Adds this display tick's counts to the rate window and drops what fell out of it.

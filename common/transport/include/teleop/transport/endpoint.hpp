@@ -39,6 +39,9 @@ struct SessionDigest {
   /// For observers (teleop-monitor), not compared: the clock mode's name and the control period.
   std::string clock_mode{};
   std::uint64_t period_ns = 0;
+  /// For observers, not compared: this side's plant's link lengths [m] (the first `dof`; 0: not
+  /// known, e.g. a digest from an older side).
+  std::array<double, kMaxJoints> link_length_m{};
   /// Who published it (received digests only): the RTPS GUID prefix of its participant.
   std::array<std::uint8_t, 12> participant{};
 };

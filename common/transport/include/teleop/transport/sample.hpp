@@ -18,6 +18,9 @@ struct StateSample {
   std::uint32_t dof = 0;
   std::array<double, kMaxJoints> q{}, dq{}, ddq{}, tau{};
   std::array<double, kMaxJoints> wave{}, energy{};  ///< the law's own (0 for AFTC, FTC, P+d)
+  /// For observers, about the sender's incoming direction since it started (Endpoint::publish
+  /// fills them): samples its link dropped (never arrived), samples its reader accepted.
+  std::uint64_t in_dropped = 0, in_accepted = 0;
   // Receiver-side stamps (not on the wire):
   std::int64_t t_recv_ns = 0;       ///< receiver's CLOCK_REALTIME at take()
   std::int64_t t_recv_mono_ns = 0;  ///< receiver's CLOCK_MONOTONIC at take() (the watchdog's)
