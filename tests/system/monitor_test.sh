@@ -119,6 +119,21 @@ if [ "$kind" = late ]; then
     monitor_start "$dir/monitor.log" "$monitor_bin" --domain "$domain" --peer 127.0.0.1 \
       --interface 127.0.0.1 --listen 127.0.0.1:0 || { cat "$dir/monitor.log" >&2; return 1; }
     local port=$MONITOR_PORT
+    if [ -n "$chromium_bin" ]; then
+      # Chromium started now on a blank page (its start takes seconds on a loaded machine), sent
+      # to the monitor's page at t = 12 s.
+      "$chromium_bin" --headless --no-sandbox --disable-gpu --hide-scrollbars --no-first-run \
+        --user-data-dir="$dir/chromium-profile" --window-size=1280,1000 \
+        --remote-debugging-address=127.0.0.1 --remote-debugging-port=0 \
+        about:blank > "$dir/chromium.log" 2>&1 &
+      chromium_pid=$!
+      for _ in $(seq 1 300); do
+        devtools=$(sed -n 's|^DevTools listening on ws://127.0.0.1:\([0-9]*\)/.*|\1|p' "$dir/chromium.log")
+        [ -n "$devtools" ] && break
+        sleep 0.1
+      done
+      check "$name: chromium started with a DevTools port ($devtools)" test -n "$devtools"
+    fi
     local common=(--scenario "$repo/deploy/scenarios/$scenario.pbtxt" --domain "$domain"
                   --peer 127.0.0.1 --interface 127.0.0.1 --duration 24 --wait-timeout 30)
     pair_start slave "$dir/run/slave.log" "$build/slave/teleop-slave" "${common[@]}" --out "$dir/run/slave"
@@ -132,6 +147,18 @@ if [ "$kind" = late ]; then
       sleep 0.05
     done
     echo "$me: $name: connecting late, at t = $t s"
+    if [ -n "$devtools" ]; then
+      local ds="document.getElementById('teleop-state').dataset"
+      check "$name: the page opened at t = $t s shows the full window at once, the link lengths, 0.0 % lost" \
+        "$probe" page --devtools "$devtools" --navigate "http://127.0.0.1:$port/" --timeout 30 \
+        --wait-js "+$ds.frames > 20 && +$ds.backfilled > 400 && +$ds.backfillSpan >= 9.5 && +$ds.histSpan >= 9.5 && $ds.linkM == '${links//[\[\]]/}' && $ds.lostFwdText == '0.0 %'" \
+        --js "JSON.stringify($ds)" --screenshot "$dir/monitor_$name.png" > "$dir/page-state.json"
+      check "$name: a screenshot of the page (monitor_$name.png)" test -s "$dir/monitor_$name.png"
+      kill -TERM "$chromium_pid" 2>/dev/null || true
+      wait "$chromium_pid" 2>/dev/null || true
+    else
+      echo "$me: $name: the page part skipped (no chromium)"
+    fi
     check "$name: a client connecting at t = $t s first gets the last window (backfill)" \
       "$probe" backfill --port "$port" --out "$dir/backfill.json" > "$dir/backfill-summary.json"
     cat "$dir/backfill-summary.json"
@@ -150,28 +177,6 @@ if [ "$kind" = late ]; then
     check "$name: no clock offset shown in assume_synchronized mode (offset_ms null)" \
       "$probe" wait --port "$port" --timeout 5 --expect clock.mode=assume_synchronized \
       --expect clock.offset_ms=null > /dev/null
-    if [ -n "$chromium_bin" ]; then
-      "$chromium_bin" --headless --no-sandbox --disable-gpu --hide-scrollbars --no-first-run \
-        --user-data-dir="$dir/chromium-profile" --window-size=1280,900 \
-        --remote-debugging-address=127.0.0.1 --remote-debugging-port=0 \
-        "http://127.0.0.1:$port/" > "$dir/chromium.log" 2>&1 &
-      chromium_pid=$!
-      for _ in $(seq 1 300); do
-        devtools=$(sed -n 's|^DevTools listening on ws://127.0.0.1:\([0-9]*\)/.*|\1|p' "$dir/chromium.log")
-        [ -n "$devtools" ] && break
-        sleep 0.1
-      done
-      local ds="document.getElementById('teleop-state').dataset"
-      check "$name: the page opened late shows the full window, the link lengths, 0.0 % lost" \
-        "$probe" page --devtools "$devtools" --timeout 30 \
-        --wait-js "+$ds.frames > 20 && +$ds.backfilled > 400 && +$ds.histSpan >= 9.5 && $ds.linkM == '${links//[\[\]]/}' && $ds.lostFwdText == '0.0 %'" \
-        --js "JSON.stringify($ds)" --screenshot "$dir/monitor_$name.png" > "$dir/page-state.json"
-      check "$name: a screenshot of the page (monitor_$name.png)" test -s "$dir/monitor_$name.png"
-      kill -TERM "$chromium_pid" 2>/dev/null || true
-      wait "$chromium_pid" 2>/dev/null || true
-    else
-      echo "$me: $name: the page part skipped (no chromium)"
-    fi
     local rc=0
     pair_wait --timeout 90 || rc=$?
     check "$name: the pair ran to its end" test "$rc" -eq 0

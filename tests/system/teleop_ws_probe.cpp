@@ -13,10 +13,11 @@
 //           reading client's frames and rate, the monitor's dropped count, whether the stalled
 //           ones were still connected. Client 0's frames go to CSV
 //           (n,t_s,slave_seq,q_s...,mode_m,mode_s)
-//   page    --devtools PORT [--wait-js EXPR [--timeout S]] [--js EXPR] [--screenshot PNG]
+//   page    --devtools PORT [--navigate URL] [--wait-js EXPR [--timeout S]] [--js EXPR]
+//           [--screenshot PNG]
 //           drives a headless Chromium started with --remote-debugging-port=PORT through the
-//           DevTools protocol: waits until EXPR (JavaScript, on the page) is true, prints the
-//           string value of --js, writes a screenshot of the page
+//           DevTools protocol: opens URL (if given), waits until EXPR (JavaScript, on the page)
+//           is true, prints the string value of --js, writes a screenshot of the page
 //   compare --frames CSV --recording SLAVE/recording.pb [--tol 0.05]
 //           each frame's q_s against the recording's q_s at the same step; prints a JSON line
 //           with the points compared and the largest difference; exit 1 if any exceeds tol
@@ -387,9 +388,10 @@ class Page {
   int id_ = 0;
 };
 
-int cmd_page(const std::string& port, const std::string& wait_js, double timeout_s,
-             const std::string& js, const std::string& png) {
+int cmd_page(const std::string& port, const std::string& navigate, const std::string& wait_js,
+             double timeout_s, const std::string& js, const std::string& png) {
   Page p(port);
+  if (!navigate.empty()) p.call("Page.navigate", "{\"url\":\"" + navigate + "\"}");
   if (!wait_js.empty()) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     while (p.eval("Boolean(" + wait_js + ")") != "true") {
@@ -470,8 +472,9 @@ int main(int argc, char** argv) {
   auto* bf = app.add_subcommand("backfill", "a new WebSocket client's first message");
   std::string bf_out;
   bf->add_option("--out", bf_out, "write the message here");
-  std::string devtools, wait_js, js, png;
+  std::string devtools, navigate, wait_js, js, png;
   pg->add_option("--devtools", devtools, "Chromium's --remote-debugging-port")->required();
+  pg->add_option("--navigate", navigate, "open this URL first");
   pg->add_option("--wait-js", wait_js, "wait until this JavaScript expression is true");
   pg->add_option("--timeout", timeout_s, "seconds");
   pg->add_option("--js", js, "print this JavaScript expression's value");
@@ -505,7 +508,7 @@ int main(int argc, char** argv) {
   if (*bf) return cmd_backfill(t, bf_out);
   if (*pg) {
     try {
-      return cmd_page(devtools, wait_js, timeout_s, js, png);
+      return cmd_page(devtools, navigate, wait_js, timeout_s, js, png);
     } catch (const std::exception& e) {
       teleop::log::error("teleop-ws-probe page", "%s", e.what());
       return 1;
