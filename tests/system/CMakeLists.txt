@@ -74,7 +74,7 @@ teleop_system_test(test_hostile TIMEOUT 200 SERIAL LIBS teleop::recording
 # kill -9 of the master and its restart (the slave's hold and the rejoin seen through the
 # monitor), SIGTERM (exit 0). monitor_browser: headless Chromium loads the page during such a run,
 # its hook (#teleop-state, #teleop-history) against the recording, screenshots of the running
-# pair and of the hold (docs/img/ with MONITOR_SCREENSHOTS=DIR). monitor_secured: with
+# pair and of the hold (the hold's into docs/img/ with MONITOR_SCREENSHOTS=DIR). monitor_secured: with
 # DDS-Security, the 'monitor' identity reads the pair, a monitor without credentials sees nothing.
 # monitor_late: Case 1 and the 3-DOF experiment, a client (and the page in Chromium) connecting at
 # t = 12 s gets the last 10 s first; each side's link lengths; lost 0 vs superseded > 0; no clock

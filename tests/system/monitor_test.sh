@@ -14,7 +14,8 @@
 #   keeps >= 80 % of the frame rate, and the monitor dropped frames for the stalled one.
 # browser: headless Chromium (Debian's chromium) loads the page, while the pair runs and during
 #   the hold; what the page shows (its #teleop-state and #teleop-history hook) is checked, and
-#   screenshots are written (into MONITOR_SCREENSHOTS=DIR too, e.g. docs/img). Skips (77) when
+#   screenshots are written (the hold's into MONITOR_SCREENSHOTS=DIR too, as monitor_hold.png,
+#   e.g. docs/img; the running pair's is monitor_late's monitor_case1.png). Skips (77) when
 #   chromium is not installed (deploy/bootstrap.sh installs it).
 # late: for Case 1 and the 3-DOF experiment, a client that connects 12 s into the run: its first
 #   message is the monitor's last window (backfill, >= 9.5 s of session time); each side's frames
@@ -233,7 +234,7 @@ devtools=
 if [ "$kind" = browser ]; then
   # One headless Chromium for the run, on the page, driven through its DevTools port.
   "$chromium_bin" --headless --no-sandbox --disable-gpu --hide-scrollbars --no-first-run \
-    --user-data-dir="$out/chromium-profile" --window-size=1280,900 \
+    --user-data-dir="$out/chromium-profile" --window-size=1280,1000 \
     --remote-debugging-address=127.0.0.1 --remote-debugging-port=0 \
     "http://127.0.0.1:$port/" > "$out/chromium.log" 2>&1 &
   chromium_pid=$!
@@ -329,7 +330,7 @@ check "at least 100 points compared" ge "${points:-0}" 100
 
 if [ "$kind" = browser ] && [ -n "${MONITOR_SCREENSHOTS:-}" ]; then
   mkdir -p "$MONITOR_SCREENSHOTS"
-  cp "$out/monitor-case1.png" "$out/monitor-hold.png" "$MONITOR_SCREENSHOTS/"
+  cp "$out/monitor-hold.png" "$MONITOR_SCREENSHOTS/monitor_hold.png"
   echo "$me: screenshots copied into $MONITOR_SCREENSHOTS"
 fi
 [ "$fail" -eq 0 ] && echo "$me: all checks passed"
