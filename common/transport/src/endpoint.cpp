@@ -60,7 +60,8 @@ void to_idl(const SessionDigest& d, teleop::SessionInfo& s) {
   s.start_unix_ns(d.start_unix_ns);
   s.clock_mode(d.clock_mode.substr(0, 24));
   s.period_ns(d.period_ns);
-  for (std::size_t k = 0; k < d.link_length_m.size(); ++k) s.link_length_m()[k] = d.link_length_m[k];
+  for (std::size_t k = 0; k < d.link_length_m.size(); ++k)
+    s.link_length_m()[k] = d.link_length_m[k];
 }
 
 }  // namespace

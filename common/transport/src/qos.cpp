@@ -139,7 +139,8 @@ SessionDigest from_idl(const teleop::SessionInfo& s) {
   d.start_unix_ns = s.start_unix_ns();
   d.clock_mode = s.clock_mode();
   d.period_ns = s.period_ns();
-  for (std::size_t k = 0; k < d.link_length_m.size(); ++k) d.link_length_m[k] = s.link_length_m()[k];
+  for (std::size_t k = 0; k < d.link_length_m.size(); ++k)
+    d.link_length_m[k] = s.link_length_m()[k];
   return d;
 }
 

@@ -21,8 +21,8 @@ struct ServerOptions {
   /// The last frames kept and sent to a new WebSocket client first, as one "backfill" message,
   /// so that its plots show the whole window at once [s]; 0: none.
   double backfill_s = 10.0;
-  int max_clients = 64;              ///< more WebSocket clients are refused (503)
-  bool handle_signals = true;        ///< SIGINT / SIGTERM end run() (caught from construction on)
+  int max_clients = 64;        ///< more WebSocket clients are refused (503)
+  bool handle_signals = true;  ///< SIGINT / SIGTERM end run() (caught from construction on)
 };
 
 class Server {
