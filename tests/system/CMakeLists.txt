@@ -78,7 +78,9 @@ teleop_system_test(test_hostile TIMEOUT 200 SERIAL LIBS teleop::recording
 # DDS-Security, the 'monitor' identity reads the pair, a monitor without credentials sees nothing.
 # monitor_late: Case 1 and the 3-DOF experiment, a client (and the page in Chromium) connecting at
 # t = 12 s gets the last 10 s first; each side's link lengths; lost 0 vs superseded > 0; no clock
-# offset in assume_synchronized mode; screenshots (MONITOR_SCREENSHOTS=DIR). About 35, 40, 20, 60 s.
+# offset in assume_synchronized mode; screenshots (MONITOR_SCREENSHOTS=DIR); then a lossy forward
+# link: lost > 0 there, 0 backward, nothing superseded, the offset shown in estimate mode.
+# About 35, 40, 20, 90 s.
 add_executable(teleop-ws-probe teleop_ws_probe.cpp)
 target_link_libraries(teleop-ws-probe PRIVATE teleop::core teleop::recording Boost::headers
                                               Threads::Threads CLI11::CLI11 teleop::warnings)
@@ -90,3 +92,4 @@ foreach(kind live browser secured late)
     LABELS system TIMEOUT 150 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
     REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>;$<TARGET_FILE:teleop-monitor>;$<TARGET_FILE:teleop-ws-probe>")
 endforeach()
+set_tests_properties(monitor_late PROPERTIES TIMEOUT 240)  # three pairs

@@ -24,7 +24,10 @@
 #   superseded (arrived, not used) is not; no clock offset in assume_synchronized mode. With
 #   chromium (else that part is skipped), the page opened late shows the full window, the link
 #   lengths, "0.0 %" lost; screenshots monitor_case1.png, monitor_3dof.png (into
-#   MONITOR_SCREENSHOTS=DIR too, e.g. docs/img).
+#   MONITOR_SCREENSHOTS=DIR too, e.g. docs/img). Then Case 1 over a bursty lossy forward link
+#   (networks/gilbert_elliott.pbtxt, constant delays) with the clocks estimated: forward samples
+#   lost, backward none, nothing superseded beyond 5 %, the slave's loss_in not 0 either, and the
+#   clock offset shown.
 # secured: a shorter run with DDS-Security (deploy/security/make-pki.sh credentials, each side its
 #   own --security-dir): a monitor with the read-only `monitor` identity sees both sides and the
 #   session, its frames agree with the recording; a monitor without credentials, started at the
@@ -187,9 +190,60 @@ if [ "$kind" = late ]; then
     loss_in=$(sed -n 's/.*"loss_in": \([0-9.e-]*\).*/\1/p' "$dir/run/slave/side.json")
     check "$name: the slave's own loss_in ($loss_in) is 0 too" test "$loss_in" = 0
   }
+  # lossy_run: Case 1 over deploy/scenarios/networks/gilbert_elliott.pbtxt (bursty forward loss,
+  # 3.2 % in the long run, constant 0.3 s delays: nothing reordered) with the clocks estimated.
+  lossy_run() {
+    local dir=$out/lossy t= f lost=0 sup_max=0 n=0 bwd_ok=1
+    mkdir -p "$dir/run"
+    monitor_start "$dir/monitor.log" "$monitor_bin" --domain "$domain" --peer 127.0.0.1 \
+      --interface 127.0.0.1 --listen 127.0.0.1:0 || { cat "$dir/monitor.log" >&2; return 1; }
+    local port=$MONITOR_PORT
+    local common=(--scenario "$repo/deploy/scenarios/case1_free_motion.pbtxt"
+                  --network "$repo/deploy/scenarios/networks/gilbert_elliott.pbtxt"
+                  --clock-mode estimate --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1
+                  --duration 16 --wait-timeout 30)
+    pair_start slave "$dir/run/slave.log" "$build/slave/teleop-slave" "${common[@]}" --out "$dir/run/slave"
+    pair_start master "$dir/run/master.log" "$build/master/teleop-master" "${common[@]}" --out "$dir/run/master"
+    check "lossy: the monitor sees both sides in estimate mode" \
+      "$probe" wait --port "$port" --timeout 40 --expect master.data=true --expect slave.data=true \
+      --expect session.clock_mode=estimate > /dev/null
+    # Ten frames a second apart from t = 4 s: the forward direction loses some (a 1 s window holds
+    # about ten bursts), the backward none, and neither reorders.
+    for _ in $(seq 1 400); do
+      t=$("$probe" get --port "$port" | sed -n 's/.*"t_s": \([0-9.]*\).*/\1/p')
+      ge "${t:-0}" 4 && break
+      sleep 0.05
+    done
+    for k in $(seq 1 10); do
+      "$probe" get --port "$port" > "$dir/frame-$k.json"
+      f=$(sed -n 's/.*"fwd": {\([^}]*\)}.*/\1/p' "$dir/frame-$k.json")
+      ge "$(echo "$f" | sed -n 's/.*"loss": \([0-9.e-]*\).*/\1/p')" 0.000001 && lost=$((lost + 1))
+      sup=$(echo "$f" | sed -n 's/.*"superseded": \([0-9.e-]*\).*/\1/p')
+      ge "${sup:-0}" "$sup_max" && sup_max=$sup
+      grep -q '"bwd": {[^}]*"loss": 0,' "$dir/frame-$k.json" || bwd_ok=0
+      n=$((n + 1))
+      sleep 1
+    done
+    check "lossy: the forward direction lost samples in $lost of $n frames (>= 5)" test "$lost" -ge 5
+    check "lossy: the backward direction lost none (its link has no loss)" test "$bwd_ok" -eq 1
+    check "lossy: nothing superseded beyond 5 % (constant delays: no reordering; largest $sup_max)" \
+      bash -c "awk -v a='$sup_max' 'BEGIN { exit !(a + 0 <= 0.05) }'"
+    check "lossy: the clock offset is shown where it is estimated" \
+      bash -c "grep -q '\"clock\": {\"mode\": \"estimate\", \"valid\": true, \"offset_ms\": [-0-9]' '$dir/frame-$n.json'"
+    local rc=0
+    pair_wait --timeout 90 || rc=$?
+    check "lossy: the pair ran to its end" test "$rc" -eq 0
+    monitor_stop
+    local loss_in
+    loss_in=$(sed -n 's/.*"loss_in": \([0-9.e-]*\).*/\1/p' "$dir/run/slave/side.json")
+    echo "$me: lossy: the slave's own loss_in $loss_in; the monitor's fwd.loss in its frames: $(
+      sed -n 's/.*"fwd": {[^}]*"loss": \([0-9.e-]*\).*/\1/p' "$dir"/frame-*.json | tr '\n' ' ')"
+    check "lossy: the slave's own loss_in ($loss_in) is not 0 either" ge "${loss_in:-0}" 0.001
+  }
   pair_at_exit monitor_stop
   late_run case1 case1_free_motion "[1,2]"
   late_run 3dof experiment_3dof "[1,1,0.5]"
+  lossy_run
   if [ -n "${MONITOR_SCREENSHOTS:-}" ] && [ -n "$chromium_bin" ]; then
     mkdir -p "$MONITOR_SCREENSHOTS"
     cp "$out/case1/monitor_case1.png" "$out/3dof/monitor_3dof.png" "$MONITOR_SCREENSHOTS/"
