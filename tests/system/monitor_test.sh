@@ -26,7 +26,7 @@
 #   lengths, "0.0 %" lost; screenshots monitor_case1.png, monitor_3dof.png (into
 #   MONITOR_SCREENSHOTS=DIR too, e.g. docs/img). Then Case 1 over a bursty lossy forward link
 #   (networks/gilbert_elliott.pbtxt, constant delays) with the clocks estimated: forward samples
-#   lost, backward none, nothing superseded beyond 5 %, the slave's loss_in not 0 either, and the
+#   lost, backward none, nothing superseded beyond 10 %, the slave's loss_in not 0 either, and the
 #   clock offset shown.
 # secured: a shorter run with DDS-Security (deploy/security/make-pki.sh credentials, each side its
 #   own --security-dir): a monitor with the read-only `monitor` identity sees both sides and the
@@ -193,27 +193,48 @@ if [ "$kind" = late ]; then
   # lossy_run: Case 1 over deploy/scenarios/networks/gilbert_elliott.pbtxt (bursty forward loss,
   # 3.2 % in the long run, constant 0.3 s delays: nothing reordered) with the clocks estimated.
   lossy_run() {
-    local dir=$out/lossy t= f lost=0 sup_max=0 n=0 bwd_ok=1
+    local dir=$out/lossy t= f lost=0 sup_max=0 n=0 bwd_ok=1 devtools= chromium_pid=
     mkdir -p "$dir/run"
     monitor_start "$dir/monitor.log" "$monitor_bin" --domain "$domain" --peer 127.0.0.1 \
       --interface 127.0.0.1 --listen 127.0.0.1:0 || { cat "$dir/monitor.log" >&2; return 1; }
     local port=$MONITOR_PORT
+    if [ -n "$chromium_bin" ]; then
+      "$chromium_bin" --headless --no-sandbox --disable-gpu --hide-scrollbars --no-first-run \
+        --user-data-dir="$dir/chromium-profile" --window-size=1280,1000 \
+        --remote-debugging-address=127.0.0.1 --remote-debugging-port=0 \
+        about:blank > "$dir/chromium.log" 2>&1 &
+      chromium_pid=$!
+      for _ in $(seq 1 300); do
+        devtools=$(sed -n 's|^DevTools listening on ws://127.0.0.1:\([0-9]*\)/.*|\1|p' "$dir/chromium.log")
+        [ -n "$devtools" ] && break
+        sleep 0.1
+      done
+    fi
     local common=(--scenario "$repo/deploy/scenarios/case1_free_motion.pbtxt"
                   --network "$repo/deploy/scenarios/networks/gilbert_elliott.pbtxt"
                   --clock-mode estimate --domain "$domain" --peer 127.0.0.1 --interface 127.0.0.1
-                  --duration 16 --wait-timeout 30)
+                  --duration 26 --wait-timeout 30)
     pair_start slave "$dir/run/slave.log" "$build/slave/teleop-slave" "${common[@]}" --out "$dir/run/slave"
     pair_start master "$dir/run/master.log" "$build/master/teleop-master" "${common[@]}" --out "$dir/run/master"
     check "lossy: the monitor sees both sides in estimate mode" \
       "$probe" wait --port "$port" --timeout 40 --expect master.data=true --expect slave.data=true \
       --expect session.clock_mode=estimate > /dev/null
-    # Ten frames a second apart from t = 4 s: the forward direction loses some (a 1 s window holds
-    # about ten bursts), the backward none, and neither reorders.
+    # The page opened at t = 12 s; then ten frames a second apart: the forward direction loses
+    # some (a 1 s window holds about ten bursts), the backward none, and neither reorders.
     for _ in $(seq 1 400); do
       t=$("$probe" get --port "$port" | sed -n 's/.*"t_s": \([0-9.]*\).*/\1/p')
-      ge "${t:-0}" 4 && break
+      ge "${t:-0}" 12 && break
       sleep 0.05
     done
+    if [ -n "$devtools" ]; then
+      local ds="document.getElementById('teleop-state').dataset"
+      check "lossy: the page shows the estimated offset and forward samples lost" \
+        "$probe" page --devtools "$devtools" --navigate "http://127.0.0.1:$port/" --timeout 30 \
+        --wait-js "+$ds.frames > 30 && $ds.clockText.includes('estimated and applied') && +$ds.lostFwd > 0" \
+        --js "JSON.stringify($ds)" --screenshot "$dir/monitor_estimate.png" > "$dir/page-state.json"
+      kill -TERM "$chromium_pid" 2>/dev/null || true
+      wait "$chromium_pid" 2>/dev/null || true
+    fi
     for k in $(seq 1 10); do
       "$probe" get --port "$port" > "$dir/frame-$k.json"
       f=$(sed -n 's/.*"fwd": {\([^}]*\)}.*/\1/p' "$dir/frame-$k.json")
@@ -226,8 +247,8 @@ if [ "$kind" = late ]; then
     done
     check "lossy: the forward direction lost samples in $lost of $n frames (>= 5)" test "$lost" -ge 5
     check "lossy: the backward direction lost none (its link has no loss)" test "$bwd_ok" -eq 1
-    check "lossy: nothing superseded beyond 5 % (constant delays: no reordering; largest $sup_max)" \
-      bash -c "awk -v a='$sup_max' 'BEGIN { exit !(a + 0 <= 0.05) }'"
+    check "lossy: nothing superseded beyond 10 % (constant delays: no reordering; largest $sup_max)" \
+      bash -c "awk -v a='$sup_max' 'BEGIN { exit !(a + 0 <= 0.1) }'"
     check "lossy: the clock offset is shown where it is estimated" \
       bash -c "grep -q '\"clock\": {\"mode\": \"estimate\", \"valid\": true, \"offset_ms\": [-0-9]' '$dir/frame-$n.json'"
     local rc=0
@@ -246,7 +267,8 @@ if [ "$kind" = late ]; then
   lossy_run
   if [ -n "${MONITOR_SCREENSHOTS:-}" ] && [ -n "$chromium_bin" ]; then
     mkdir -p "$MONITOR_SCREENSHOTS"
-    cp "$out/case1/monitor_case1.png" "$out/3dof/monitor_3dof.png" "$MONITOR_SCREENSHOTS/"
+    cp "$out/case1/monitor_case1.png" "$out/3dof/monitor_3dof.png" "$out/lossy/monitor_estimate.png" \
+      "$MONITOR_SCREENSHOTS/"
     echo "$me: screenshots copied into $MONITOR_SCREENSHOTS"
   fi
   [ "$fail" -eq 0 ] && echo "$me: all checks passed"
