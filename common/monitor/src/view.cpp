@@ -218,7 +218,7 @@ struct SessionView::FrameBuilder {
   // receiver's link dropped (lost: never arrived; the report's loss_fwd / loss_bwd) and that
   // arrived but were not used (superseded: older than one already delivered, or refused), from
   // the receiver's own counts in its samples. Unknown while the receiver is silent, was restarted
-  // within the window (its counts began again) or does not send its counts (an older side).
+  // within the window (its counts began again) or its counts do not move (none sent: all zero).
   void add_directions(json::Object& f) const {
     for (int k = 0; k < 2; ++k) {
       const int sender = k, receiver = 1 - k;

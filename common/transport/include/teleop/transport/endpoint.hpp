@@ -40,7 +40,7 @@ struct SessionDigest {
   std::string clock_mode{};
   std::uint64_t period_ns = 0;
   /// For observers, not compared: this side's plant's link lengths [m] (the first `dof`; 0: not
-  /// known, e.g. a digest from an older side).
+  /// known, a digest made without them).
   std::array<double, kMaxJoints> link_length_m{};
   /// Who published it (received digests only): the RTPS GUID prefix of its participant.
   std::array<std::uint8_t, 12> participant{};
