@@ -76,13 +76,17 @@ teleop_system_test(test_hostile TIMEOUT 200 SERIAL LIBS teleop::recording
 # kill -9 of the master and its restart (the slave's hold and the rejoin seen through the
 # monitor), SIGTERM (exit 0). monitor_browser: headless Chromium loads the page during such a run,
 # its hook (#teleop-state, #teleop-history) against the recording, screenshots of the running
-# pair and of the hold (docs/img/ with MONITOR_SCREENSHOTS=DIR). monitor_secured: with
+# pair and of the hold (the hold's into docs/img/ with MONITOR_SCREENSHOTS=DIR). monitor_secured: with
 # DDS-Security, the 'monitor' identity reads the pair, a monitor without credentials sees nothing.
-# About 35, 40 and 20 s.
+# monitor_late: Case 1 and the 3-DOF experiment, a client (and the page in Chromium) connecting at
+# t = 12 s gets the last 10 s first; each side's link lengths; lost 0 vs superseded > 0; no clock
+# offset in assume_synchronized mode; screenshots (MONITOR_SCREENSHOTS=DIR); then a lossy forward
+# link: lost > 0 there, 0 backward, nothing superseded, the offset shown in estimate mode.
+# About 35, 40, 20, 90 s.
 add_executable(teleop-ws-probe teleop_ws_probe.cpp)
 target_link_libraries(teleop-ws-probe PRIVATE teleop::core teleop::recording Boost::headers
                                               Threads::Threads CLI11::CLI11 teleop::warnings)
-foreach(kind live browser secured)
+foreach(kind live browser secured late)
   add_test(NAME monitor_${kind}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/monitor_test.sh ${kind} ${PROJECT_BINARY_DIR}
             ${CMAKE_CURRENT_BINARY_DIR}/monitor_${kind})
@@ -90,3 +94,4 @@ foreach(kind live browser secured)
     LABELS system TIMEOUT 150 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
     REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>;$<TARGET_FILE:teleop-monitor>;$<TARGET_FILE:teleop-ws-probe>")
 endforeach()
+set_tests_properties(monitor_late PROPERTIES TIMEOUT 240)  # three pairs
