@@ -92,3 +92,7 @@ teleop_add_gtest(test_scenario_doc LABEL unit
   SOURCES config/test_scenario_doc.cpp
   LIBS teleop::config protobuf::libprotobuf)
 target_include_directories(test_scenario_doc SYSTEM PRIVATE ${PROJECT_BINARY_DIR}/common/config)
+# The MCAP writer and reader of common/mcap; zlib's crc32 is the independent CRC.
+teleop_add_gtest(test_mcap LABEL unit TIMEOUT 120
+  SOURCES mcap/test_mcap.cpp
+  LIBS teleop::mcap ZLIB::ZLIB)
