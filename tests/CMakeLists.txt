@@ -2,6 +2,7 @@
 add_subdirectory(support)
 add_subdirectory(unit)
 add_subdirectory(integration)
+add_subdirectory(npm)
 add_subdirectory(system)
 add_subdirectory(stress)
 add_subdirectory(docs)

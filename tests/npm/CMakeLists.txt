@@ -1,0 +1,12 @@
+# Our MCAP files read by npm's MCAP readers (label "integration"): teleop-mcap-npm-writer writes a
+# file of recording.proto messages, run_mcap_npm.sh installs @mcap/core, @mcap/nodejs and
+# protobufjs into the build tree (once) and reads it with node; skipped (77) without npm or its
+# registry.
+add_executable(teleop-mcap-npm-writer mcap_npm_writer.cpp)
+target_link_libraries(teleop-mcap-npm-writer PRIVATE teleop::mcap teleop::recording teleop::warnings)
+# recording.pb.h is generated into teleop_recording's binary directory.
+target_include_directories(teleop-mcap-npm-writer SYSTEM PRIVATE ${PROJECT_BINARY_DIR}/common/recording)
+add_test(NAME mcap_npm
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_mcap_npm.sh $<TARGET_FILE:teleop-mcap-npm-writer>
+          ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(mcap_npm PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77)
