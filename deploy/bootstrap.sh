@@ -39,6 +39,9 @@ tests=(
   procps
   chromium
 )
+# node and npm for the MCAP test with npm's readers (tests/npm): Debian's packages where the
+# machine has no npm of its own (NodeSource's nodejs carries npm and conflicts with Debian's).
+command -v npm >/dev/null 2>&1 || tests+=(nodejs npm)
 # The docker-compose demo (docs/compose.md): an engine, compose, and debootstrap for the base
 # image where no registry is reachable (deploy/docker/engine.sh starts the engine). A machine that
 # has an engine or compose already (Docker's own packages, say) keeps them: Debian's docker.io
