@@ -82,9 +82,8 @@ int main(int argc, char** argv) {
   try {
     teleop::mcap::Writer w;
     w.open(path, "", "teleop-mcap (tests/npm)");
-    const auto header_schema =
-        w.add_schema(pb::Header::descriptor()->full_name(), "protobuf",
-                     schema_of(pb::Header::descriptor()));
+    const auto header_schema = w.add_schema(pb::Header::descriptor()->full_name(), "protobuf",
+                                            schema_of(pb::Header::descriptor()));
     const auto step_schema = w.add_schema(pb::LegacyStep::descriptor()->full_name(), "protobuf",
                                           schema_of(pb::LegacyStep::descriptor()));
     const auto footer_schema = w.add_schema(pb::Footer::descriptor()->full_name(), "protobuf",
@@ -92,7 +91,8 @@ int main(int argc, char** argv) {
     const auto ch_header = w.add_channel(header_schema, "/session/header", "protobuf");
     const auto ch_master =
         w.add_channel(step_schema, "/master/step", "protobuf", {{"side", "master"}});
-    const auto ch_slave = w.add_channel(step_schema, "/slave/step", "protobuf", {{"side", "slave"}});
+    const auto ch_slave =
+        w.add_channel(step_schema, "/slave/step", "protobuf", {{"side", "slave"}});
     const auto ch_footer = w.add_channel(footer_schema, "/session/footer", "protobuf");
     const std::string topics[] = {"", "/session/header", "/master/step", "/slave/step",
                                   "/session/footer"};
@@ -184,8 +184,9 @@ int main(int argc, char** argv) {
     for (const auto& c : full.channels) {
       std::size_t count = 0;
       for (const auto& e : expected) count += e.topic == c.topic;
-      j << sep << "\n  {\"id\": " << c.id << ", \"topic\": " << quote(c.topic) << ", \"schema\": "
-        << quote(full.schemas.at(c.schema_id - 1).name) << ", \"count\": " << count << "}";
+      j << sep << "\n  {\"id\": " << c.id << ", \"topic\": " << quote(c.topic)
+        << ", \"schema\": " << quote(full.schemas.at(c.schema_id - 1).name)
+        << ", \"count\": " << count << "}";
       sep = ",";
     }
     j << "],\n\"cut\": {\"file\": " << quote(cut_path) << ", \"size\": " << cut

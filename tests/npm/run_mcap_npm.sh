@@ -24,7 +24,7 @@ exec 9>"$prefix/.lock"
 flock 9  # one install at a time
 if [ ! -f "$stamp" ]; then
   echo "mcap_npm: npm install ${packages[*]} into $prefix"
-  if ! npm install --no-save --no-audit --no-fund --prefix "$prefix" "${packages[@]}" \
+  if ! npm install --prefer-offline --no-save --no-audit --no-fund --prefix "$prefix" "${packages[@]}" \
       >"$prefix/install.log" 2>&1; then
     tail -5 "$prefix/install.log"
     if ! timeout 30 npm ping >/dev/null 2>&1; then

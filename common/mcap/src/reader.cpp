@@ -22,22 +22,38 @@ using namespace wire;
 
 const char* wire::op_name(std::uint8_t op) {
   switch (op) {
-    case kHeader: return "Header";
-    case kFooter: return "Footer";
-    case kSchema: return "Schema";
-    case kChannel: return "Channel";
-    case kMessage: return "Message";
-    case kChunk: return "Chunk";
-    case kMessageIndex: return "Message Index";
-    case kChunkIndex: return "Chunk Index";
-    case kAttachment: return "Attachment";
-    case kAttachmentIndex: return "Attachment Index";
-    case kStatistics: return "Statistics";
-    case kMetadata: return "Metadata";
-    case kMetadataIndex: return "Metadata Index";
-    case kSummaryOffset: return "Summary Offset";
-    case kDataEnd: return "Data End";
-    default: return op >= 0x80 ? "private record" : "unknown record";
+    case kHeader:
+      return "Header";
+    case kFooter:
+      return "Footer";
+    case kSchema:
+      return "Schema";
+    case kChannel:
+      return "Channel";
+    case kMessage:
+      return "Message";
+    case kChunk:
+      return "Chunk";
+    case kMessageIndex:
+      return "Message Index";
+    case kChunkIndex:
+      return "Chunk Index";
+    case kAttachment:
+      return "Attachment";
+    case kAttachmentIndex:
+      return "Attachment Index";
+    case kStatistics:
+      return "Statistics";
+    case kMetadata:
+      return "Metadata";
+    case kMetadataIndex:
+      return "Metadata Index";
+    case kSummaryOffset:
+      return "Summary Offset";
+    case kDataEnd:
+      return "Data End";
+    default:
+      return op >= 0x80 ? "private record" : "unknown record";
   }
 }
 
@@ -284,15 +300,16 @@ Contents Reader::read(const std::string& path) {
     }
     const std::uint8_t* content = p + pos + kRecordHeader;
     if (!header) {
-      if (op != kHeader) scan.fail("the first record (byte 8) is a " + std::string(op_name(op)) +
-                                   ", not a Header");
+      if (op != kHeader)
+        scan.fail("the first record (byte 8) is a " + std::string(op_name(op)) + ", not a Header");
       Fields f{content, len, 0, pos, op};
       c.profile = f.str();
       c.library = f.str();
       header = true;
     } else if (op == kFooter) {
-      if (len != 20) scan.fail("the Footer at byte " + std::to_string(pos) + " is " +
-                               std::to_string(len) + " bytes long, not 20");
+      if (len != 20)
+        scan.fail("the Footer at byte " + std::to_string(pos) + " is " + std::to_string(len) +
+                  " bytes long, not 20");
       Fields f{content, len, 0, pos, op};
       const std::uint64_t summary_start = f.u64();
       f.u64();  // summary_offset_start
@@ -337,8 +354,8 @@ Contents Reader::read(const std::string& path) {
           scan.chunk(content, len, pos);
           break;
         case kDataEnd: {
-          if (len < 4) scan.fail("the Data End record at byte " + std::to_string(pos) +
-                                 " is too short");
+          if (len < 4)
+            scan.fail("the Data End record at byte " + std::to_string(pos) + " is too short");
           Fields f{content, len, 0, pos, op};
           const std::uint32_t stored = f.u32();
           if (stored != 0) {
@@ -395,6 +412,7 @@ Contents Reader::read(const std::string& path) {
   }
   if (footer) {
     c.complete = true;
+    c.has_summary = has_summary;
     c.status = "complete: " + what + "; " +
                (c.data_crc_checked ? "data section CRC valid" : "no data section CRC") + ", " +
                (has_summary ? (c.summary_crc_checked ? "summary CRC valid" : "summary without CRC")

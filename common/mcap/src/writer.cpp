@@ -50,9 +50,7 @@ Writer::~Writer() {
   }
 }
 
-void Writer::fail(const std::string& what) const {
-  throw std::runtime_error(path_ + ": " + what);
-}
+void Writer::fail(const std::string& what) const { throw std::runtime_error(path_ + ": " + what); }
 
 void Writer::require_open(const char* what) const {
   if (!file_) throw std::logic_error(std::string("mcap::Writer::") + what + " on a closed writer");
@@ -79,13 +77,19 @@ void Writer::open(const std::string& path, std::string_view profile, std::string
   chunk_start_ = chunk_end_ = start_time_ = end_time_ = 0;
   file_ = std::fopen(path.c_str(), "wb");
   if (!file_) fail(std::string("cannot create the MCAP file: ") + std::strerror(errno));
-  scratch_.clear();
-  scratch_.append(kMagic, sizeof kMagic);
-  put_record_header(scratch_, kHeader, string_size(profile) + string_size(library));
-  put_string(scratch_, profile);
-  put_string(scratch_, library);
-  emit(scratch_.data(), scratch_.size());
-  if (std::fflush(file_) != 0) fail(std::string("cannot write: ") + std::strerror(errno));
+  try {
+    scratch_.clear();
+    scratch_.append(kMagic, sizeof kMagic);
+    put_record_header(scratch_, kHeader, string_size(profile) + string_size(library));
+    put_string(scratch_, profile);
+    put_string(scratch_, library);
+    emit(scratch_.data(), scratch_.size());
+    if (std::fflush(file_) != 0) fail(std::string("cannot write: ") + std::strerror(errno));
+  } catch (...) {  // not open then: the destructor has nothing to finish
+    std::fclose(file_);
+    file_ = nullptr;
+    throw;
+  }
 }
 
 std::uint16_t Writer::add_schema(std::string_view name, std::string_view encoding,
@@ -106,7 +110,8 @@ std::uint16_t Writer::add_channel(std::uint16_t schema_id, std::string_view topi
                                   const std::map<std::string, std::string>& metadata) {
   require_open("add_channel");
   if (schema_id > schemas_.size())
-    throw std::invalid_argument("mcap::Writer::add_channel: no schema " + std::to_string(schema_id));
+    throw std::invalid_argument("mcap::Writer::add_channel: no schema " +
+                                std::to_string(schema_id));
   if (channels_.size() >= 0xFFFF) throw std::length_error("mcap::Writer: 65535 channels already");
   ChannelState c;
   c.channel.id = static_cast<std::uint16_t>(channels_.size() + 1);

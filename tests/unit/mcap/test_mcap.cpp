@@ -3,14 +3,21 @@
 // (reads, recovers the whole chunks, never throws); every byte flipped in turn (an error naming
 // the offset); chunks of 100 ms of log time or of a byte budget; write errors.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/mman.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <zlib.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "teleop/mcap/mcap.hpp"
@@ -83,7 +90,10 @@ std::vector<Sample> write_small(const std::string& path, std::size_t n = 12) {
   Writer::Options o;
   o.chunk_span_ns = 30'000'000;
   w.open(path, "teleop", "teleop-mcap test", o);
-  const auto a = w.add_schema("pkg.A", "protobuf", std::string("\x0a\x03" "abc", 5));
+  const auto a = w.add_schema("pkg.A", "protobuf",
+                              std::string("\x0a\x03"
+                                          "abc",
+                                          5));
   const auto b = w.add_schema("pkg.B", "jsonschema", "{}");
   const auto c1 = w.add_channel(a, "/a", "protobuf", {{"side", "master"}, {"k", ""}});
   const auto c2 = w.add_channel(b, "/b", "json");
@@ -121,20 +131,23 @@ TEST(Mcap, RoundTrip) {
   EXPECT_FALSE(c.truncated);
   EXPECT_TRUE(c.data_crc_checked);
   EXPECT_TRUE(c.summary_crc_checked);
+  EXPECT_TRUE(c.has_summary);
   EXPECT_EQ(c.profile, "teleop");
   EXPECT_EQ(c.library, "teleop-mcap test");
   ASSERT_EQ(c.schemas.size(), 2u);
   EXPECT_EQ(c.schemas[0].id, 1);
   EXPECT_EQ(c.schemas[0].name, "pkg.A");
   EXPECT_EQ(c.schemas[0].encoding, "protobuf");
-  EXPECT_EQ(c.schemas[0].data, std::string("\x0a\x03" "abc", 5));
+  EXPECT_EQ(c.schemas[0].data, std::string("\x0a\x03"
+                                           "abc",
+                                           5));
   EXPECT_EQ(c.schemas[1].name, "pkg.B");
   ASSERT_EQ(c.channels.size(), 3u);
   EXPECT_EQ(c.channels[0].topic, "/a");
   EXPECT_EQ(c.channels[0].schema_id, 1);
   EXPECT_EQ(c.channels[0].message_encoding, "protobuf");
-  EXPECT_EQ(c.channels[0].metadata, (std::map<std::string, std::string>{{"side", "master"},
-                                                                        {"k", ""}}));
+  EXPECT_EQ(c.channels[0].metadata,
+            (std::map<std::string, std::string>{{"side", "master"}, {"k", ""}}));
   EXPECT_EQ(c.channels[1].schema_id, 2);
   EXPECT_EQ(c.channels[2].schema_id, 0);
   EXPECT_EQ(c.channels[2].topic, "/raw");
@@ -321,6 +334,51 @@ TEST(Mcap, ChunksOf100msOfLogTime) {
   EXPECT_EQ(Reader::read(path).messages.size(), 1000u);
 }
 
+// A writer process killed with SIGKILL while it writes a message every millisecond: the file reads
+// as truncated, and what is lost is less than 100 ms of log time before the last message written
+// (shared with the parent through an anonymous shared mapping).
+TEST(Mcap, SigkillLosesLessThan100ms) {
+  const std::string path = dir("sigkill") + "/k.mcap";
+  void* shared = ::mmap(nullptr, sizeof(std::atomic<std::uint64_t>), PROT_READ | PROT_WRITE,
+                        MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+  ASSERT_NE(shared, MAP_FAILED);
+  auto* last = new (shared) std::atomic<std::uint64_t>(0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    Writer w;
+    w.open(path, "", "sigkill test");
+    const auto ch = w.add_channel(0, "/tick", "raw");
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::uint32_t k = 0;; ++k) {
+      const auto ns =
+          static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                         std::chrono::steady_clock::now() - t0)
+                                         .count());
+      w.write(ch, k, ns, ns, std::string(64, 'k'));
+      last->store(ns);
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(450));
+  ::kill(child, SIGKILL);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  const std::uint64_t last_written = last->load();
+  ::munmap(shared, sizeof(std::atomic<std::uint64_t>));
+
+  Contents c;
+  ASSERT_NO_THROW(c = Reader::read(path));
+  EXPECT_TRUE(c.truncated);
+  ASSERT_FALSE(c.messages.empty()) << c.status;
+  const std::uint64_t recovered = c.messages.back().log_time_ns;
+  EXPECT_LT(last_written - recovered, 100'000'000u) << c.status;
+  std::cout << "killed after a message at " << static_cast<double>(last_written) / 1e6
+            << " ms: " << c.status << "; lost "
+            << static_cast<double>(last_written - recovered) / 1e6 << " ms\n";
+}
+
 TEST(Mcap, ChunksByBytesAndFlush) {
   const std::string path = dir("chunk_bytes") + "/b.mcap";
   Writer w;
@@ -347,6 +405,7 @@ TEST(Mcap, Errors) {
   if (std::filesystem::exists("/dev/full")) {  // ENOSPC on every write
     Writer full;
     EXPECT_THROW(full.open("/dev/full", "", ""), std::runtime_error);
+    EXPECT_FALSE(full.is_open());
   }
   const std::string path = d + "/ok.mcap";
   Writer ok;

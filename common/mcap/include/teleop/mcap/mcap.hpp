@@ -93,8 +93,7 @@ class Writer {
 
   /// Registers a schema; its record goes into the data section before the first channel that
   /// uses it. Returns its id (1, 2, ...).
-  std::uint16_t add_schema(std::string_view name, std::string_view encoding,
-                           std::string_view data);
+  std::uint16_t add_schema(std::string_view name, std::string_view encoding, std::string_view data);
   /// Registers a channel (schema_id 0 or an id add_schema returned); its record goes into the
   /// data section before its first message. Returns its id (1, 2, ...).
   std::uint16_t add_channel(std::uint16_t schema_id, std::string_view topic,
@@ -119,8 +118,8 @@ class Writer {
  private:
   struct ChannelState {
     Channel channel;
-    bool written = false;        // its record is in the data section already
-    std::uint64_t count = 0;     // messages in the file
+    bool written = false;              // its record is in the data section already
+    std::uint64_t count = 0;           // messages in the file
     std::vector<std::uint64_t> index;  // this chunk's (log_time, offset) pairs, flattened
   };
   struct SchemaState {
@@ -137,12 +136,12 @@ class Writer {
   std::FILE* file_ = nullptr;
   Options options_;
   std::uint64_t offset_ = 0;
-  std::uint32_t data_crc_ = 0;  // of every byte written so far (the data section's CRC)
-  std::vector<SchemaState> schemas_;   // id - 1
+  std::uint32_t data_crc_ = 0;          // of every byte written so far (the data section's CRC)
+  std::vector<SchemaState> schemas_;    // id - 1
   std::vector<ChannelState> channels_;  // id - 1
 
-  std::string chunk_;               // the current chunk's records
-  std::string scratch_;             // a record's header, the message indexes
+  std::string chunk_;                          // the current chunk's records
+  std::string scratch_;                        // a record's header, the message indexes
   std::vector<std::uint16_t> chunk_channels_;  // channels with messages in the current chunk
   std::uint64_t chunk_messages_ = 0;
   std::uint64_t chunk_start_ = 0, chunk_end_ = 0;  // log times of the current chunk
@@ -159,11 +158,13 @@ struct Contents {
   std::vector<Schema> schemas;    ///< in file order, each id once
   std::vector<Channel> channels;  ///< in file order, each id once
   std::vector<Message> messages;  ///< in file order
-  /// The Footer, a summary and the trailing magic are there and every CRC checked out.
+  /// The Footer and the trailing magic are there and every CRC the file holds checked out
+  /// (our writer's files always have a summary and every CRC; see has_summary).
   bool complete = false;
+  bool has_summary = false;  ///< the Footer points at a summary section
   /// The file ends before its Footer (inside a record, or after one): the tail was lost.
   bool truncated = false;
-  std::uint64_t chunks = 0;          ///< complete chunks read
+  std::uint64_t chunks = 0;  ///< complete chunks read
   std::uint64_t file_size = 0;
   std::uint64_t valid_end = 0;       ///< offset just past the last record read whole
   bool data_crc_checked = false;     ///< Data End held a CRC and it matched
