@@ -4,15 +4,21 @@
 // 1 kHz steps over 650 ms (seven chunks); a copy cut in the middle of the fourth chunk; and
 // expected.json: every message as protobuf's own JSON mapping prints it, which chunks the cut
 // copy keeps whole, and what teleop::mcap::Reader says of both files.
+// With --read it goes the other way: teleop::mcap::Reader reads a file npm's McapWriter wrote and
+// prints, as JSON, what it found and every message decoded from the file's own schemas.
 //
 // usage: teleop-mcap-npm-writer OUT_DIR
+//        teleop-mcap-npm-writer --read FILE OUT_JSON
 #include <google/protobuf/descriptor.pb.h>
+#include <google/protobuf/dynamic_message.h>
 #include <google/protobuf/util/json_util.h>
 
 #include <cmath>
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <map>
+#include <memory>
 #include <set>
 #include <string>
 #include <vector>
@@ -70,11 +76,73 @@ struct Expected {
   std::string value;  // JSON
 };
 
+// A protobuf schema of the file, ready to parse its messages.
+struct Decoder {
+  gp::DescriptorPool pool;
+  gp::DynamicMessageFactory factory{&pool};
+  const gp::Message* prototype = nullptr;
+};
+
+int read_file(const std::string& file, const std::string& out) {
+  const teleop::mcap::Contents c = teleop::mcap::Reader::read(file);
+  std::cout << "teleop::mcap::Reader, " << file << ": " << c.status << "\n";
+  std::map<std::uint16_t, std::unique_ptr<Decoder>> decoders;  // by schema id
+  for (const auto& s : c.schemas) {
+    if (s.encoding != "protobuf") continue;
+    auto d = std::make_unique<Decoder>();
+    gp::FileDescriptorSet set;
+    if (!set.ParseFromString(s.data)) throw std::runtime_error("schema " + s.name + ": no set");
+    for (const auto& f : set.file()) d->pool.BuildFile(f);
+    const gp::Descriptor* type = d->pool.FindMessageTypeByName(s.name);
+    if (!type) throw std::runtime_error("schema " + s.name + ": no such message in its set");
+    d->prototype = d->factory.GetPrototype(type);
+    decoders[s.id] = std::move(d);
+  }
+  std::map<std::uint16_t, const Decoder*> by_channel;
+  std::ofstream j(out);
+  j << std::boolalpha;
+  j << "{\n\"status\": " << quote(c.status) << ", \"complete\": " << c.complete
+    << ", \"truncated\": " << c.truncated << ", \"chunks\": " << c.chunks << ",\n\"channels\": [";
+  const char* sep = "";
+  for (const auto& ch : c.channels) {
+    const auto d = decoders.find(ch.schema_id);
+    by_channel[ch.id] = d == decoders.end() ? nullptr : d->second.get();
+    j << sep << "\n  {\"id\": " << ch.id << ", \"topic\": " << quote(ch.topic) << "}";
+    sep = ",";
+  }
+  j << "],\n\"messages\": [";
+  sep = "";
+  for (const auto& m : c.messages) {
+    j << sep << "\n  {\"channel\": " << m.channel_id << ", \"sequence\": " << m.sequence
+      << ", \"log_time\": \"" << m.log_time_ns << "\", \"publish_time\": \"" << m.publish_time_ns
+      << "\", \"value\": ";
+    const Decoder* d = by_channel.count(m.channel_id) ? by_channel[m.channel_id] : nullptr;
+    std::unique_ptr<gp::Message> msg(d ? d->prototype->New() : nullptr);
+    if (msg && msg->ParseFromString(m.data)) {
+      j << json(*msg);
+    } else {
+      j << "null";
+    }
+    j << "}";
+    sep = ",";
+  }
+  j << "\n]}\n";
+  return j ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc == 4 && std::string(argv[1]) == "--read") {
+    try {
+      return read_file(argv[2], argv[3]);
+    } catch (const std::exception& e) {
+      std::cerr << "teleop-mcap-npm-writer: " << e.what() << "\n";
+      return 1;
+    }
+  }
   if (argc != 2) {
-    std::cerr << "usage: teleop-mcap-npm-writer OUT_DIR\n";
+    std::cerr << "usage: teleop-mcap-npm-writer OUT_DIR | --read FILE OUT_JSON\n";
     return 2;
   }
   const std::string dir = argv[1];

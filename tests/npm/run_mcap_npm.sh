@@ -42,4 +42,4 @@ flock -u 9
 rm -rf "$out"
 mkdir -p "$out"
 "$writer" "$out"
-node "$src/read_mcap.mjs" "$prefix" "$out"
+node "$src/read_mcap.mjs" "$prefix" "$out" "$writer"
