@@ -1,7 +1,8 @@
 // teleop::mcap: a round trip of schemas, channels and messages; the file's CRCs against zlib's
 // crc32 over the bytes an independent walk of the records finds; the file cut at every byte
 // (reads, recovers the whole chunks, never throws); every byte flipped in turn (an error naming
-// the offset); chunks of 100 ms of log time or of a byte budget; write errors.
+// the offset); chunks of 100 ms of log time or of a byte budget; a writer killed with SIGKILL (it
+// loses under 100 ms); write errors.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/mman.h>
@@ -360,7 +361,10 @@ TEST(Mcap, SigkillLosesLessThan100ms) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(450));
+  // Killed once it has written 250 ms of log time (however loaded the machine), mid-chunk.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (last->load() < 250'000'000u + 37'000'000u && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
   ::kill(child, SIGKILL);
   int status = 0;
   ::waitpid(child, &status, 0);
