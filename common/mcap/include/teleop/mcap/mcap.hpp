@@ -27,6 +27,8 @@
 //    and is reported as truncated, with what was recovered and where the file ends. A file
 //    that ends with the magic claims to be complete: any framing or CRC error in it throws
 //    std::runtime_error naming the byte offset.
+// Checked by tests/unit/mcap (CRCs against zlib, every cut, every flipped byte, SIGKILL) and by
+// code we did not write, npm's @mcap/core readers and writer with protobufjs (tests/npm).
 //
 // Errors: both throw std::runtime_error whose text starts with the path (the style of
 // teleop/recording/recording.hpp). Neither is for the real-time thread: the writer allocates
