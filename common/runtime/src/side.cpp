@@ -184,7 +184,7 @@ template <int N>
 struct RunState {
   RunState(const SideOptions& o, transport::Endpoint& ep, const SessionPlan& plan,
            std::int64_t steps)
-      : outputs(o.out_dir, side_header(o, plan), {.trajectory = false}),
+      : outputs(o.out_dir, side_header(o, plan), {/*recording=*/true, /*trajectory=*/false}),
         recorder(o.side, ep.shim(), log_q, outputs, series, o.scenario.simulation.step_s) {
     sem_init(&pub_sem, 0, 0);
     const std::size_t n_steps = static_cast<std::size_t>(steps - plan.k_first) + 16;
