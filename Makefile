@@ -44,9 +44,9 @@ test:
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 	@bash tests/run_ctest.sh $(BUILD_DIR) --output-on-failure -j $(JOBS) $(CTEST_ARGS)
 
-# The first build takes about 8 minutes on 2 cores (README.md); it says so before it starts.
+# The first build takes about 2 minutes on 2 cores (README.md); it says so before it starts.
 demo:
-	$(if $(wildcard $(BUILD_DIR)/CMakeCache.txt),,@echo "demo: a first build of $(BUILD_DIR)/: about 8 minutes on 2 cores")
+	$(if $(wildcard $(BUILD_DIR)/CMakeCache.txt),,@echo "demo: the Debian packages it needs, then a first build of $(BUILD_DIR)/: about 2 minutes on 2 cores")
 	$(call prepare,demo,$(KEEP_TESTS))
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 	@bash deploy/demo.sh $(BUILD_DIR)
