@@ -73,6 +73,8 @@ function compare(type, obj, value, label) {
   for (const field of type.fieldsArray) {
     const got = obj[field.name];
     const exp = field.name in value ? value[field.name] : value[snake(field.name)];
+    // An unset message field: protobufjs's default is null, protobuf's JSON leaves it out.
+    if (got === null && exp === undefined) continue;
     if (JSON.stringify(got) !== JSON.stringify(exp))
       problems.push(`${label} ${field.name}: protobufjs ${JSON.stringify(got)}, ` +
         `protobuf C++ ${JSON.stringify(exp)}`);

@@ -115,6 +115,23 @@ if [ "$kind" = secured ]; then
   exit "$fail"
 fi
 
+# chromium_start DIR: headless Chromium on a blank page (its start takes seconds on a loaded
+# machine), its profile and log in DIR; sets the caller's chromium_pid and devtools (the
+# DevTools port, empty if it never said one).
+chromium_start() {
+  "$chromium_bin" --headless --no-sandbox --disable-gpu --hide-scrollbars --no-first-run \
+    --user-data-dir="$1/chromium-profile" --window-size=1280,1000 \
+    --remote-debugging-address=127.0.0.1 --remote-debugging-port=0 \
+    about:blank > "$1/chromium.log" 2>&1 &
+  chromium_pid=$!
+  devtools=
+  for _ in $(seq 1 300); do
+    devtools=$(sed -n 's|^DevTools listening on ws://127.0.0.1:\([0-9]*\)/.*|\1|p' "$1/chromium.log")
+    [ -n "$devtools" ] && break
+    sleep 0.1
+  done
+}
+
 if [ "$kind" = late ]; then
   # late_run NAME SCENARIO LINKS: one pair, the monitor started before it, everything read late.
   late_run() {
@@ -124,18 +141,8 @@ if [ "$kind" = late ]; then
       --interface 127.0.0.1 --listen 127.0.0.1:0 || { cat "$dir/monitor.log" >&2; return 1; }
     local port=$MONITOR_PORT
     if [ -n "$chromium_bin" ]; then
-      # Chromium started now on a blank page (its start takes seconds on a loaded machine), sent
-      # to the monitor's page at t = 12 s.
-      "$chromium_bin" --headless --no-sandbox --disable-gpu --hide-scrollbars --no-first-run \
-        --user-data-dir="$dir/chromium-profile" --window-size=1280,1000 \
-        --remote-debugging-address=127.0.0.1 --remote-debugging-port=0 \
-        about:blank > "$dir/chromium.log" 2>&1 &
-      chromium_pid=$!
-      for _ in $(seq 1 300); do
-        devtools=$(sed -n 's|^DevTools listening on ws://127.0.0.1:\([0-9]*\)/.*|\1|p' "$dir/chromium.log")
-        [ -n "$devtools" ] && break
-        sleep 0.1
-      done
+      # Chromium started now on a blank page, sent to the monitor's page at t = 12 s.
+      chromium_start "$dir"
       check "$name: chromium started with a DevTools port ($devtools)" test -n "$devtools"
     fi
     local common=(--scenario "$repo/deploy/scenarios/$scenario.pbtxt" --domain "$domain"
@@ -193,22 +200,13 @@ if [ "$kind" = late ]; then
   # lossy_run: Case 1 over deploy/scenarios/networks/gilbert_elliott.pbtxt (bursty forward loss,
   # 3.2 % in the long run, constant 0.3 s delays: nothing reordered) with the clocks estimated.
   lossy_run() {
-    local dir=$out/lossy t= f lost=0 sup_max=0 n=0 bwd_ok=1 devtools= chromium_pid=
+    local dir=$out/lossy t= f lost=0 sup_max=0 n=0 bwd_ok=1 bwd_known=0 devtools= chromium_pid=
     mkdir -p "$dir/run"
     monitor_start "$dir/monitor.log" "$monitor_bin" --domain "$domain" --peer 127.0.0.1 \
       --interface 127.0.0.1 --listen 127.0.0.1:0 || { cat "$dir/monitor.log" >&2; return 1; }
     local port=$MONITOR_PORT
     if [ -n "$chromium_bin" ]; then
-      "$chromium_bin" --headless --no-sandbox --disable-gpu --hide-scrollbars --no-first-run \
-        --user-data-dir="$dir/chromium-profile" --window-size=1280,1000 \
-        --remote-debugging-address=127.0.0.1 --remote-debugging-port=0 \
-        about:blank > "$dir/chromium.log" 2>&1 &
-      chromium_pid=$!
-      for _ in $(seq 1 300); do
-        devtools=$(sed -n 's|^DevTools listening on ws://127.0.0.1:\([0-9]*\)/.*|\1|p' "$dir/chromium.log")
-        [ -n "$devtools" ] && break
-        sleep 0.1
-      done
+      chromium_start "$dir"
     fi
     local common=(--scenario "$repo/deploy/scenarios/case1_free_motion.pbtxt"
                   --network "$repo/deploy/scenarios/networks/gilbert_elliott.pbtxt"
@@ -241,12 +239,15 @@ if [ "$kind" = late ]; then
       ge "$(echo "$f" | sed -n 's/.*"loss": \([0-9.e-]*\).*/\1/p')" 0.000001 && lost=$((lost + 1))
       sup=$(echo "$f" | sed -n 's/.*"superseded": \([0-9.e-]*\).*/\1/p')
       ge "${sup:-0}" "$sup_max" && sup_max=$sup
-      grep -q '"bwd": {[^}]*"loss": 0,' "$dir/frame-$k.json" || bwd_ok=0
+      # 0, or null in a frame whose window saw no new sample of the master (a starved monitor)
+      grep -Eq '"bwd": \{[^}]*"loss": (0|null),' "$dir/frame-$k.json" || bwd_ok=0
+      grep -q '"bwd": {[^}]*"loss": 0,' "$dir/frame-$k.json" && bwd_known=$((bwd_known + 1))
       n=$((n + 1))
       sleep 1
     done
     check "lossy: the forward direction lost samples in $lost of $n frames (>= 5)" test "$lost" -ge 5
-    check "lossy: the backward direction lost none (its link has no loss)" test "$bwd_ok" -eq 1
+    check "lossy: the backward direction lost none (its link has no loss; known in $bwd_known of $n frames)" \
+      test "$bwd_ok" -eq 1 -a "$bwd_known" -ge $((n / 2))
     check "lossy: nothing superseded beyond 10 % (constant delays: no reordering; largest $sup_max)" \
       bash -c "awk -v a='$sup_max' 'BEGIN { exit !(a + 0 <= 0.1) }'"
     check "lossy: the clock offset is shown where it is estimated" \
