@@ -96,3 +96,7 @@ target_include_directories(test_scenario_doc SYSTEM PRIVATE ${PROJECT_BINARY_DIR
 teleop_add_gtest(test_mcap LABEL unit TIMEOUT 120
   SOURCES mcap/test_mcap.cpp
   LIBS teleop::mcap ZLIB::ZLIB)
+# The channel definitions shared by the recorder and the live monitor (common/channels).
+teleop_add_gtest(test_channels LABEL unit
+  SOURCES channels/test_channels.cpp
+  LIBS teleop::channels)
