@@ -420,7 +420,7 @@ for d in "$run"/*-restart*; do
 done
 
 # 8. The report, in a container of the same image (no host build needed).
-if [ $report -eq 1 ] && [ -f "$run/master/recording.pb" ] && [ -f "$run/slave/recording.pb" ]; then
+if [ $report -eq 1 ] && [ -f "$run/master/recording.mcap" ] && [ -f "$run/slave/recording.mcap" ]; then
   if dc run --rm -T report >"$out/report.log" 2>&1; then
     metrics=$(ls "$out"/report/*-networked/metrics.json 2>/dev/null | head -n 1 || true)
     if [ -n "$metrics" ]; then

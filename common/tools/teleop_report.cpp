@@ -34,17 +34,17 @@ namespace log = teleop::log;
 constexpr const char* kProg = "teleop-report";
 
 bool is_networked(const std::string& dir) {
-  return fs::exists(fs::path(dir) / "master" / "recording.pb") &&
-         fs::exists(fs::path(dir) / "slave" / "recording.pb");
+  return fs::exists(teleop::recording::path_in((fs::path(dir) / "master").string())) &&
+         fs::exists(teleop::recording::path_in((fs::path(dir) / "slave").string()));
 }
 
 // Each side recorded its own half; metrics::merge_sides joins them on the step time, padding a
 // side that has no record of a step (a restart, an early end), and says so in `notes`.
 teleop::metrics::Merged merge_sides(const std::string& dir, std::vector<std::string>& notes) {
   teleop::recording::Contents m =
-      teleop::recording::read((fs::path(dir) / "master" / "recording.pb").string());
+      teleop::recording::read(teleop::recording::path_in((fs::path(dir) / "master").string()));
   teleop::recording::Contents s =
-      teleop::recording::read((fs::path(dir) / "slave" / "recording.pb").string());
+      teleop::recording::read(teleop::recording::path_in((fs::path(dir) / "slave").string()));
   for (const auto& [side, c] :
        {std::pair<const char*, const teleop::recording::Contents*>{"master", &m}, {"slave", &s}}) {
     if (!c->complete) {
@@ -172,7 +172,7 @@ struct Args {
 };
 
 void add_options(CLI::App& app, Args& a) {
-  app.add_option("RUN_DIR", a.runs, "run directories (each with recording.pb)")->required();
+  app.add_option("RUN_DIR", a.runs, "run directories (each with recording.mcap, or the older recording.pb)")->required();
   app.add_option("--out", a.out_dir, "output directory")->required();
   app.add_option("--title", a.title,
                  "report title (default: the scenario's name and the controllers, e.g.\n"
@@ -182,7 +182,7 @@ void add_options(CLI::App& app, Args& a) {
                  "name taken already gets the run directory's name, then -2, -3, ...)");
 }
 
-// One run's recording: read from RUN_DIR/recording.pb, or merged from the two sides'.
+// One run's recording: read from RUN_DIR/recording.mcap, or merged from the two sides'.
 struct LoadedRun {
   std::optional<teleop::metrics::Merged> merged;  // a networked run
   teleop::recording::Contents single;             // else
@@ -198,7 +198,7 @@ LoadedRun load_run(const std::string& dir) {
   if (is_networked(dir)) {
     run.merged = merge_sides(dir, run.notes);
   } else {
-    run.single = teleop::recording::read((fs::path(dir) / "recording.pb").string());
+    run.single = teleop::recording::read(teleop::recording::path_in(dir));
     const teleop::recording::Contents& c = run.single;
     if (!c.complete) {
       run.notes.push_back(std::string("recording ") +
@@ -334,9 +334,9 @@ std::string default_title(const Seen& seen) {
 
 int report(Args& a) {
   for (const std::string& dir : a.runs) {
-    if (!fs::exists(fs::path(dir) / "recording.pb") && !is_networked(dir)) {
+    if (!fs::exists(teleop::recording::path_in(dir)) && !is_networked(dir)) {
       log::error(kProg,
-                 "%s: no recording.pb, nor master/ and slave/ recordings (is it a run directory?)",
+                 "%s: no recording.mcap, nor master/ and slave/ recordings (is it a run directory?)",
                  dir.c_str());
       return 2;
     }
@@ -364,7 +364,8 @@ int report(Args& a) {
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "teleop-report: reads each RUN_DIR/recording.pb (from teleop-sim), or RUN_DIR/master/ and\n"
+      "teleop-report: reads each RUN_DIR/recording.mcap (from teleop-sim; a run made before MCAP:\n"
+      "recording.pb), or RUN_DIR/master/ and\n"
       "RUN_DIR/slave/ (a networked run: the two sides' recordings are merged step by step),\n"
       "recomputes trajectory.csv and metrics.json with the same code as the simulator, and draws\n"
       "the paper's figures (errors, velocities, torques, q_m vs q_s, delays) side by side as PNG,\n"

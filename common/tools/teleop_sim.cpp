@@ -115,7 +115,7 @@ int main(int argc, char** argv) {
       "delays read at the receiver (t - dT(t), interpolated), or PACKET, each sample its own\n"
       "delay, loss and duplication as on the wire, the newest kept (and the per-packet fates\n"
       "written to packets_forward.csv / packets_backward.csv, replayable with trace_file).\n"
-      "Writes recording.pb, trajectory.csv and metrics.json into --out. Same scenario and seed\n"
+      "Writes recording.mcap, trajectory.csv and metrics.json into --out. Same scenario and seed\n"
       "give byte-identical outputs."};
   Args a;
   add_options(app, a);

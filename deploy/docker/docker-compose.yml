@@ -13,7 +13,7 @@
 # one to give: SCHED_FIFO on cgroup v1 hosts with real-time group scheduling; docs/compose.md),
 # docker-compose.secure.yml (DDS-Security).
 #
-# Outputs: OUT/RUN/run/master and OUT/RUN/run/slave (recording.pb, metrics.json, side.json,
+# Outputs: OUT/RUN/run/master and OUT/RUN/run/slave (recording.mcap, metrics.json, side.json,
 # packets_in.csv), OUT/RUN/report after `run report` (report.md, figures, merged metrics.json). Variables (all optional):
 #   TELEOP_SCENARIO  a path under deploy/scenarios (default Case 1)
 #   TELEOP_DOMAIN    the DDS domain (default 42)

@@ -7,7 +7,7 @@
 #
 #   deploy/netns/run-pair.sh BUILD_DIR OUT_DIR [ARGS for both sides, e.g. --duration 20]
 #
-# Writes OUT_DIR/master/ and OUT_DIR/slave/ (recording.pb, metrics.json, side.json,
+# Writes OUT_DIR/master/ and OUT_DIR/slave/ (recording.mcap, metrics.json, side.json,
 # packets_in.csv), each side's stderr into OUT_DIR/master.log and OUT_DIR/slave.log, and the
 # namespaces' names, addresses and veth/loopback packet counters into OUT_DIR/netns.txt (also when
 # the run is interrupted: run=stopped there, run=finished after a normal end); then

@@ -10,3 +10,9 @@ add_test(NAME mcap_npm
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_mcap_npm.sh $<TARGET_FILE:teleop-mcap-npm-writer>
           ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(mcap_npm PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77)
+# Real recordings (teleop-sim's, cut short, and the system tests' networked and SIGKILLed sides
+# when present) read by npm's @mcap/core and protobufjs and compared with trajectory.csv.
+add_test(NAME recording_npm
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_recording_npm.sh $<TARGET_FILE:teleop-sim>
+          ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(recording_npm PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77)

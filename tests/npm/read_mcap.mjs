@@ -73,6 +73,7 @@ function compare(type, obj, value, label) {
   for (const field of type.fieldsArray) {
     const got = obj[field.name];
     const exp = field.name in value ? value[field.name] : value[snake(field.name)];
+    if (got === null && exp === undefined) continue;  // an unset message field, either way
     if (JSON.stringify(got) !== JSON.stringify(exp))
       problems.push(`${label} ${field.name}: protobufjs ${JSON.stringify(got)}, ` +
         `protobuf C++ ${JSON.stringify(exp)}`);

@@ -7,37 +7,9 @@
 # Exit 0 when the readers agree, 1 otherwise, 77 (skip) without node/npm or a reachable registry.
 set -euo pipefail
 writer=$1 src=$2 build=$3
-packages=(@mcap/core@2.2.2 @mcap/nodejs@1.0.2 protobufjs@8.8.1)
-prefix=$build/npm-tools
 out=$build/test-out/mcap-npm
 
-for tool in node npm; do
-  if ! command -v $tool >/dev/null 2>&1; then
-    echo "mcap_npm: skipped: $tool is not installed (deploy/bootstrap.sh --for test)"
-    exit 77
-  fi
-done
-
-mkdir -p "$prefix"
-stamp="$prefix/installed-$(echo "${packages[*]}" | tr ' /@' '+__')"
-exec 9>"$prefix/.lock"
-flock 9  # one install at a time
-if [ ! -f "$stamp" ]; then
-  echo "mcap_npm: npm install ${packages[*]} into $prefix"
-  if ! npm install --prefer-offline --no-save --no-audit --no-fund --prefix "$prefix" "${packages[@]}" \
-      >"$prefix/install.log" 2>&1; then
-    tail -5 "$prefix/install.log"
-    if ! timeout 30 npm ping >/dev/null 2>&1; then
-      echo "mcap_npm: skipped: npm cannot reach its registry ($(npm config get registry))"
-      exit 77
-    fi
-    echo "mcap_npm: npm install failed although the registry answers (see $prefix/install.log)"
-    exit 1
-  fi
-  rm -f "$prefix"/installed-*
-  touch "$stamp"
-fi
-flock -u 9
+source "$(dirname "$0")/npm_tools.sh"
 
 rm -rf "$out"
 mkdir -p "$out"

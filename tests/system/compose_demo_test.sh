@@ -60,7 +60,7 @@ check "the network was internal ($(val internal))" test "$(val internal)" = true
 for side in master slave; do
   sj=$out/run/$side/side.json
   check "$side exited 0 ($(val ${side}_exit))" test "$(val ${side}_exit)" = 0
-  for f in side.json metrics.json recording.pb packets_in.csv; do
+  for f in side.json metrics.json recording.mcap packets_in.csv; do
     check "$side/$f exists" test -s "$out/run/$side/$f"
   done
   [ -f "$sj" ] || continue

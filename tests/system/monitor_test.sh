@@ -107,7 +107,7 @@ if [ "$kind" = secured ]; then
   check "the secured run was secured" grep -q "DDS-Security on" "$out/run/slave.log"
   monitor_stop
   check "SIGTERM: the secured monitor exits 0 ($MONITOR_RC)" test "$MONITOR_RC" -eq 0
-  if "$probe" compare --frames "$out/frames.csv" --recording "$out/run/slave/recording.pb" \
+  if "$probe" compare --frames "$out/frames.csv" --recording "$out/run/slave/recording.mcap" \
     --tol 0.05 > "$out/compare.json"; then cmp_ok=0; else cmp_ok=1; fi
   cat "$out/compare.json"
   check "its q_s against the recording at the same step, within 0.05 rad" test "$cmp_ok" -eq 0
@@ -396,7 +396,7 @@ check "the monitor said it stopped on SIGTERM" grep -q "stopped (SIGTERM)" "$out
 
 # What the monitor (and the page) showed against the slave's own recording, step by step.
 cat "${frames_csv[@]}" > "$out/points.csv"
-if "$probe" compare --frames "$out/points.csv" --recording "$out/run/slave/recording.pb" \
+if "$probe" compare --frames "$out/points.csv" --recording "$out/run/slave/recording.mcap" \
   --tol 0.05 > "$out/compare.json"; then cmp_ok=0; else cmp_ok=1; fi
 cat "$out/compare.json"
 points=$(sed -n 's/.*"points": \([0-9]*\).*/\1/p' "$out/compare.json")

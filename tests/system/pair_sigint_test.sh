@@ -79,7 +79,7 @@ check() {  # DESCRIPTION COMMAND...
 size() { stat -c %s "$1" 2>/dev/null || echo 0; }
 started=0
 for _ in $(seq 900); do
-  if [ "$(size "$run/master/recording.pb")" -gt 65536 ] && [ "$(size "$run/slave/recording.pb")" -gt 65536 ]; then
+  if [ "$(size "$run/master/recording.mcap")" -gt 65536 ] && [ "$(size "$run/slave/recording.mcap")" -gt 65536 ]; then
     started=1
     break
   fi

@@ -18,7 +18,7 @@
 //           drives a headless Chromium started with --remote-debugging-port=PORT through the
 //           DevTools protocol: opens URL (if given), waits until EXPR (JavaScript, on the page)
 //           is true, prints the string value of --js, writes a screenshot of the page
-//   compare --frames CSV --recording SLAVE/recording.pb [--tol 0.05]
+//   compare --frames CSV --recording SLAVE/recording.mcap [--tol 0.05]
 //           each frame's q_s against the recording's q_s at the same step; prints a JSON line
 //           with the points compared and the largest difference; exit 1 if any exceeds tol
 #include <sys/socket.h>
@@ -491,7 +491,7 @@ int main(int argc, char** argv) {
   wa->add_option("--seconds", seconds, "how long");
   wa->add_option("--frames-out", frames_out, "client 0's frames as CSV");
   cmp->add_option("--frames", frames, "CSV from watch")->required();
-  cmp->add_option("--recording", recording, "the slave's recording.pb")->required();
+  cmp->add_option("--recording", recording, "the slave's recording.mcap")->required();
   cmp->add_option("--tol", tol, "tolerance [rad]");
   try {
     app.parse(argc, argv);

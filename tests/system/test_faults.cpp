@@ -92,7 +92,7 @@ double late_error(const std::vector<StepRecord>& st, bool master) {
 std::pair<double, double> fault_free_late_error(int dom) {
   const fs::path dir = kOut / "fault-free";
   const auto fresh = [&](const char* side) {
-    const fs::path rec = dir / side / "recording.pb";
+    const fs::path rec = dir / side / "recording.mcap";
     std::error_code ec;
     const auto t = fs::last_write_time(rec, ec);
     if (ec) return false;
@@ -112,8 +112,8 @@ std::pair<double, double> fault_free_late_error(int dom) {
   } else {
     std::printf("fault-free reference pair reused from %s\n", dir.string().c_str());
   }
-  const auto m = teleop::recording::read((dir / "master" / "recording.pb").string());
-  const auto s = teleop::recording::read((dir / "slave" / "recording.pb").string());
+  const auto m = teleop::recording::read((dir / "master" / "recording.mcap").string());
+  const auto s = teleop::recording::read((dir / "slave" / "recording.mcap").string());
   if (m.steps.empty() || s.steps.empty()) return {NAN, NAN};
   return {late_error(m.steps, true), late_error(s.steps, false)};
 }
@@ -168,7 +168,7 @@ void kill_and_restart(const char* victim, int dom) {
   EXPECT_EQ(rj["safety"]["resumes"].num(), rj["safety"]["hold_entries"].num());
 
   teleop::recording::Contents rec =
-      teleop::recording::read((dir / survivor / "recording.pb").string());
+      teleop::recording::read((dir / survivor / "recording.mcap").string());
   ASSERT_TRUE(rec.complete);
   std::vector<StepRecord>& st = rec.steps;
   const bool sm = !victim_master;  // the survivor is the master
@@ -270,7 +270,7 @@ TEST(Faults, HalfTheDatagramsLostOutagesDuplicatesAndReordering) {
   // Each side's recording: the remote sample in use never goes back.
   for (const char* side : {"master", "slave"}) {
     const teleop::recording::Contents c =
-        teleop::recording::read((dir / side / "recording.pb").string());
+        teleop::recording::read((dir / side / "recording.mcap").string());
     double last = -1;
     std::size_t back = 0;
     for (const StepRecord& st : c.steps) {
@@ -310,7 +310,7 @@ TEST(Faults, AShortLinksOutageHoldsWithinTheDerivedWatchdogAge) {
   EXPECT_EQ(j["safety"]["watchdog_age_source"].str,
             "automatic: the forward link's uniform upper end 0.2 s + 0.5 s margin");
   const teleop::recording::Contents c =
-      teleop::recording::read((dir / "slave" / "recording.pb").string());
+      teleop::recording::read((dir / "slave" / "recording.mcap").string());
   std::size_t hold = 0;
   while (hold < c.steps.size() && !(c.steps[hold].t >= kOutageStart && mode(c.steps[hold], false) == 1))
     ++hold;
@@ -350,7 +350,7 @@ TEST(Recording, SigkillLosesAtMost100MsAndTheTailIsReported) {
   ASSERT_EQ(killed, 137) << s.output();
   ASSERT_EQ(master_exit, 0) << m.output();
   const teleop::recording::Contents c =
-      teleop::recording::read((dir / "slave" / "recording.pb").string());
+      teleop::recording::read((dir / "slave" / "recording.mcap").string());
   EXPECT_FALSE(c.complete);
   ASSERT_FALSE(c.steps.empty());
   const double t_kill = static_cast<double>(kill_ns - c.header.start_unix_ns) * 1e-9;
@@ -383,7 +383,7 @@ TEST(Recording, SigtermClosesTheFileComplete) {
   ASSERT_EQ(master_exit, 130) << m.output();
   ASSERT_EQ(slave_exit, 0) << s.output();
   const teleop::recording::Contents c =
-      teleop::recording::read((dir / "master" / "recording.pb").string());
+      teleop::recording::read((dir / "master" / "recording.mcap").string());
   EXPECT_TRUE(c.complete);
   EXPECT_FALSE(c.truncated);
   const Json j = read_json(dir / "master" / "side.json");
@@ -439,7 +439,7 @@ TEST(Faults, ADivergingPlantHoldsIsCountedAndNeverPublishesANonFiniteSample) {
   EXPECT_EQ(m["fault"].type, Json::Type::kNull);
   // The slave's recording: the safe hold from the fault on.
   const teleop::recording::Contents c =
-      teleop::recording::read((dir / "slave" / "recording.pb").string());
+      teleop::recording::read((dir / "slave" / "recording.mcap").string());
   ASSERT_GT(c.steps.size(), 4000u);
   EXPECT_EQ(c.steps.back().of(teleop::Side::kSlave).mode, 1.0);
   std::printf(

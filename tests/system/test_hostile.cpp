@@ -157,7 +157,7 @@ TEST(Hostile, APlausibleStreamAheadOfTheMasterAt1kHzFor5s) {
   const double accepted = r.slave["samples_received"].num() - r.slave["samples_rejected"].num();
   const double master_sent = r.master["steps"].num();
   const teleop::recording::Contents c =
-      teleop::recording::read((kOut / "stream" / "slave" / "recording.pb").string());
+      teleop::recording::read((kOut / "stream" / "slave" / "recording.mcap").string());
   std::int64_t ahead_steps = 0;
   for (std::size_t k = 0; k < c.steps.size(); ++k)
     ahead_steps += c.steps[k].of(teleop::Side::kSlave).remote_seq > static_cast<double>(k);
@@ -183,7 +183,7 @@ TEST(Hostile, ForeignSessionInfoMidRunChangesNothing) {
   EXPECT_EQ(r.master["steps"].num(), kDuration * 1000);
   // The same start on both sides, as agreed before the intruder spoke.
   const auto start = [&](const char* side) {
-    return teleop::recording::read((kOut / "session" / side / "recording.pb").string())
+    return teleop::recording::read((kOut / "session" / side / "recording.mcap").string())
         .header.start_unix_ns;
   };
   EXPECT_EQ(start("master"), start("slave"));

@@ -56,8 +56,8 @@ Recorded run_law(const std::string& law, int dom, int seconds = 5) {
   const std::string args = "--controller " + law + " --duration " + std::to_string(seconds);
   out.r = pair(d, dom, args, args);
   if (!out.r.ok()) return out;
-  out.master = teleop::recording::read((d / "master" / "recording.pb").string());
-  out.slave = teleop::recording::read((d / "slave" / "recording.pb").string());
+  out.master = teleop::recording::read((d / "master" / "recording.mcap").string());
+  out.slave = teleop::recording::read((d / "slave" / "recording.mcap").string());
   return out;
 }
 

@@ -87,10 +87,10 @@ TEST(NetworkOverride, ReplacesTheScenariosBlockInTeleopSim) {
     EXPECT_TRUE(slurp(d / "override" / f) == slurp(d / "inlined" / f)) << f << " differs";
   }
   const std::string text =
-      teleop::recording::read((d / "override" / "recording.pb").string()).header.scenario_text;
+      teleop::recording::read((d / "override" / "recording.mcap").string()).header.scenario_text;
   EXPECT_EQ(
       text,
-      teleop::recording::read((d / "inlined" / "recording.pb").string()).header.scenario_text);
+      teleop::recording::read((d / "inlined" / "recording.mcap").string()).header.scenario_text);
   EXPECT_NE(text.find("constant {\n      delay_s: 0.05\n"), std::string::npos) << text;
   EXPECT_EQ(text.find("paper_jitter"), std::string::npos) << text;
   // And not the paper's jitter of the file itself.
@@ -227,7 +227,7 @@ TEST(NetworkOverride, APairWithARelativeTraceIsReportedWithItsContactWindows) {
   ASSERT_TRUE(p.ok()) << p.output();
   for (const char* side : {"master", "slave"}) {
     const teleop::recording::HeaderInfo h =
-        teleop::recording::read((d / "run" / side / "recording.pb").string()).header;
+        teleop::recording::read((d / "run" / side / "recording.mcap").string()).header;
     EXPECT_TRUE(h.has_scenario_summary) << side;
     ASSERT_FALSE(h.scenario_windows.empty()) << side;
     EXPECT_EQ(h.scenario_windows[0].kind, "contact (passive)") << side;

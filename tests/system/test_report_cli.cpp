@@ -16,6 +16,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "command.hpp"
@@ -45,7 +46,7 @@ fs::path case3(const std::string& name) {
 
 TEST(ReportCli, ASideThatEndedEarlyIsNamedAndTheSurvivorsHoldIsReported) {
   const teleop::recording::Contents sim =
-      teleop::recording::read((case3("sim") / "recording.pb").string());
+      teleop::recording::read((case3("sim") / "recording.mcap").string());
   ASSERT_EQ(sim.steps.size(), 6000u);
   // The master stopped at 3 s; the slave ran on and held from then (its watchdog). One master
   // step in ten started 2 ms late: 300 misses in the 9000 steps of both sides.
@@ -54,7 +55,7 @@ TEST(ReportCli, ASideThatEndedEarlyIsNamedAndTheSurvivorsHoldIsReported) {
   for (const bool master : {true, false}) {
     const fs::path side = run_dir / (master ? "master" : "slave");
     fs::create_directories(side);
-    teleop::recording::Writer w((side / "recording.pb").string(), sim.header);
+    teleop::recording::Writer w((side / "recording.mcap").string(), sim.header);
     for (std::size_t k = 0; k < sim.steps.size(); ++k) {
       teleop::recording::StepRecord r = sim.steps[k];
       if (master && r.t >= 3.0) break;
@@ -150,7 +151,7 @@ TEST(ReportCli, ARunWithARelativeTraceIsReportedFromAnywhereWithItsWindows) {
                      "--network links/net.pbtxt --out run -q");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const teleop::recording::Contents c =
-      teleop::recording::read((d / "run" / "recording.pb").string());
+      teleop::recording::read((d / "run" / "recording.mcap").string());
   EXPECT_TRUE(c.header.has_scenario_summary);
   EXPECT_EQ(c.header.scenario_name, "case3_environment_contact");
   ASSERT_EQ(c.header.scenario_windows.size(), 2u);
@@ -174,15 +175,17 @@ TEST(ReportCli, ARunWithARelativeTraceIsReportedFromAnywhereWithItsWindows) {
             std::string::npos);
 }
 
-// A copy of `from`'s recording into `to` with the header `edit` made of it.
-template <class Edit>
+// A copy of `from`'s recording into `to` with the header `edit` made of it: recording.mcap, or
+// with W = LegacyWriter the older recording.pb (teleop-report reads either).
+template <class W = teleop::recording::Writer, class Edit>
 void rewrite(const fs::path& from, const fs::path& to, Edit edit) {
-  const teleop::recording::Contents c = teleop::recording::read((from / "recording.pb").string());
+  const teleop::recording::Contents c = teleop::recording::read((from / "recording.mcap").string());
   teleop::recording::HeaderInfo h = c.header;
   edit(h);
   fs::remove_all(to);
   fs::create_directories(to);
-  teleop::recording::Writer w((to / "recording.pb").string(), h);
+  constexpr bool legacy = std::is_same_v<W, teleop::recording::LegacyWriter>;
+  W w((to / (legacy ? "recording.pb" : "recording.mcap")).string(), h);
   for (const teleop::recording::StepRecord& s : c.steps) w.write(s);
 }
 
@@ -191,7 +194,8 @@ void rewrite(const fs::path& from, const fs::path& to, Edit edit) {
 // of format 1 too. A text that does not load: report.md says the windows are not marked.
 TEST(ReportCli, OlderRecordingsTakeTheirWindowsFromTheScenarioTextOrSaySoInReportMd) {
   const fs::path sim = case3("older-source");
-  rewrite(sim, kOut / "older", [](teleop::recording::HeaderInfo& h) {
+  // A run directory of before MCAP: recording.pb (format 2), read by teleop-report as before.
+  rewrite<teleop::recording::LegacyWriter>(sim, kOut / "older", [](teleop::recording::HeaderInfo& h) {
     h.has_scenario_summary = false;
     h.scenario_windows.clear();
     // As make demo's replay had it: a trace relative to a directory that is not the scenario's.

@@ -149,7 +149,7 @@ TEST(Determinism, SameScenarioAndSeedGiveIdenticalBytes) {
   simulate("case1_free_motion.pbtxt", "aftc", "det-a", "--seed 5");
   simulate("case1_free_motion.pbtxt", "aftc", "det-b", "--seed 5");
   simulate("case1_free_motion.pbtxt", "aftc", "det-c", "--seed 6");
-  for (const char* f : {"trajectory.csv", "metrics.json", "recording.pb"}) {
+  for (const char* f : {"trajectory.csv", "metrics.json", "recording.mcap"}) {
     EXPECT_EQ(slurp(kOut / "det-a" / f), slurp(kOut / "det-b" / f)) << f;
   }
   EXPECT_NE(slurp(kOut / "det-a" / "trajectory.csv"), slurp(kOut / "det-c" / "trajectory.csv"));
@@ -314,7 +314,7 @@ TEST(Report, FiguresMetricsAndMarkdownFromTwoRuns) {
   const CommandResult bad =
       run_shell(std::string(TELEOP_REPORT_BIN) + " /nonexistent --out " + out.string());
   EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.output.find("/nonexistent: no recording.pb"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("/nonexistent: no recording.mcap"), std::string::npos) << bad.output;
 }
 
 }  // namespace
@@ -407,7 +407,7 @@ TEST(BadInput, ADivergingPlantIsAFaultAndExitsOne) {
       << r.output;
   const Json m = teleop::json::read_json_file((dir / "metrics.json").string());
   EXPECT_FALSE(m["bounded"].b);
-  const teleop::recording::Contents c = teleop::recording::read((dir / "recording.pb").string());
+  const teleop::recording::Contents c = teleop::recording::read((dir / "recording.mcap").string());
   ASSERT_GE(c.steps.size(), 2u);
   EXPECT_EQ(c.steps.back().of(teleop::Side::kSlave).mode, 1.0) << "the fault hold";
   EXPECT_FALSE(std::isfinite(c.steps.back().of(teleop::Side::kSlave).q[0]));

@@ -47,18 +47,21 @@ StepRecord probe_record(double t) {
   return s;
 }
 
-TEST(Recording, EveryFieldOfTheTableRoundTrips) {
+// Both files round-trip every field: recording.mcap (Writer, format 3) and the older
+// recording.pb (LegacyWriter, format 2), which read() tells apart by the magic.
+template <class W>
+void every_field_round_trips(int format) {
   const std::string path = temp_path("rec-roundtrip");
   {
-    Writer w(path, header());
+    W w(path, header());
     for (int k = 0; k < 100; ++k) w.write(probe_record(k * 0.001));
   }
   const Contents c = read(path);
-  EXPECT_TRUE(c.complete);
+  EXPECT_TRUE(c.complete) << c.status;
   EXPECT_FALSE(c.truncated);
   EXPECT_EQ(c.header.seed, 42u);
   EXPECT_EQ(c.header.dof, 2);
-  EXPECT_EQ(c.header.format_version, 2);
+  EXPECT_EQ(c.header.format_version, format);
   EXPECT_EQ(c.header.scenario_text, "dof: 2");
   ASSERT_EQ(c.steps.size(), 100u);
   for (const int k : {0, 57, 99}) {
@@ -73,6 +76,11 @@ TEST(Recording, EveryFieldOfTheTableRoundTrips) {
     }
   }
   std::filesystem::remove(path);
+}
+
+TEST(Recording, EveryFieldOfTheTableRoundTrips) { every_field_round_trips<Writer>(3); }
+TEST(Recording, EveryFieldOfTheTableRoundTripsInTheOldFormat) {
+  every_field_round_trips<LegacyWriter>(2);
 }
 
 TEST(Recording, ASidesOwnFileHoldsThatSideOnly) {
@@ -168,10 +176,44 @@ TEST(Recording, Format1RecordingsStillRead) {
   EXPECT_EQ(rows, 5);
 }
 
+// recording.mcap cut inside a chunk (the writer killed): the chunks before it read, and the
+// reader says what it recovered.
+TEST(Recording, TruncatedMcapReadsItsCompleteChunks) {
+  const std::string path = temp_path("rec-trunc-mcap");
+  std::uint64_t cut = 0;
+  {
+    Writer w(path, header());
+    for (int k = 0; k < 50; ++k) {
+      w.write(probe_record(k * 0.001));
+      if (k % 10 == 9) w.flush();  // as the recorder does: a chunk per flush
+      if (k == 39) cut = w.bytes_written() + 100;  // into the chunk of steps 40..49
+    }
+  }
+  std::filesystem::resize_file(path, cut);
+  const Contents c = read(path);
+  EXPECT_FALSE(c.complete);
+  EXPECT_TRUE(c.truncated);
+  ASSERT_EQ(c.steps.size(), 40u) << c.status;
+  EXPECT_NE(c.status.find("recovered"), std::string::npos) << c.status;
+  EXPECT_NE(c.status.find("40 steps"), std::string::npos) << c.status;
+  for (size_t k = 0; k < c.steps.size(); ++k) {
+    const double t = static_cast<double>(k) * 0.001;
+    EXPECT_EQ(c.steps[k].t, t);
+    EXPECT_EQ(c.steps[k].of(Side::kSlave).q[1], probe_record(t).of(Side::kSlave).q[1]);
+  }
+  // Cut before the first step's chunk: the header alone (flushed when the file was created).
+  std::filesystem::resize_file(path, 2000);
+  const Contents h = read(path);
+  EXPECT_TRUE(h.truncated);
+  EXPECT_EQ(h.header.dof, 2);
+  EXPECT_TRUE(h.steps.empty());
+  std::filesystem::remove(path);
+}
+
 TEST(Recording, TruncatedTailIsReportedAndThePrefixRead) {
   const std::string path = temp_path("rec-trunc");
   {
-    Writer w(path, header());
+    LegacyWriter w(path, header());
     StepRecord s;
     for (int k = 0; k < 50; ++k) {
       s.t = k;

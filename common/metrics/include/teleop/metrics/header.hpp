@@ -54,6 +54,8 @@ inline recording::HeaderInfo recording_header(const config::Scenario& sc,
   h.has_scenario_summary = true;
   h.scenario_name = sc.name;
   h.scenario_windows = scenario_windows(sc);
+  h.master_length_m = config::side_config(sc, Side::kMaster).plant.length_m;
+  h.slave_length_m = config::side_config(sc, Side::kSlave).plant.length_m;
   return h;
 }
 

@@ -1,5 +1,5 @@
 // The step outputs of one run in one directory, assembled once for every producer (teleop-sim,
-// a networked side, teleop-report): recording.pb, trajectory.csv and wave_energy.csv (each
+// a networked side, teleop-report): recording.mcap, trajectory.csv and wave_energy.csv (each
 // optional) and the metrics, fed one step at a time; finish() writes metrics.json
 // (docs/metrics.md).
 #pragma once
@@ -19,7 +19,7 @@ namespace teleop::metrics {
 class RunOutputs {
  public:
   struct Files {
-    bool recording = true;   ///< recording.pb
+    bool recording = true;   ///< recording.mcap
     bool trajectory = true;  ///< trajectory.csv
     /// wave_energy.csv, for a run of the wave-variable law only: `t` and `E_wave`, the wave
     /// channel's stored energy [J] (MetricsAccumulator::wave_energy), at every step (the
@@ -40,7 +40,7 @@ class RunOutputs {
   /// returns the figures.
   Metrics finish(const std::optional<NetworkMetrics>& network = std::nullopt);
 
-  std::string recording_path() const { return path("recording.pb"); }
+  std::string recording_path() const { return path(recording::kFileName); }
   std::string trajectory_path() const { return path("trajectory.csv"); }
   std::string metrics_path() const { return path("metrics.json"); }
   std::string wave_energy_path() const { return path("wave_energy.csv"); }

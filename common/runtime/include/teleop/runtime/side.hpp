@@ -16,7 +16,7 @@ namespace teleop::runtime {
 struct SideOptions {
   transport::Side side = transport::Side::kMaster;
   config::Scenario scenario;  ///< loaded and validated; controller override applied
-  std::string out_dir;        ///< recording.pb, metrics.json, side.json, packets_in.csv
+  std::string out_dir;        ///< recording.mcap, metrics.json, side.json, packets_in.csv
   int domain = 0;
   std::vector<std::string> peers;       ///< the other side's IPv4 address(es)
   std::vector<std::string> interfaces;  ///< local IPv4 address(es) to use

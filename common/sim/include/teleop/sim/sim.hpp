@@ -15,7 +15,7 @@
 namespace teleop::sim {
 
 struct SimOptions {
-  std::string out_dir;                ///< recording.pb, trajectory.csv, metrics.json
+  std::string out_dir;                ///< recording.mcap, trajectory.csv, metrics.json
   std::optional<std::uint64_t> seed;  ///< overrides the network seeds (forward N, backward N+1)
   /// Called now and then with (simulated t, duration); may print progress. Optional.
   std::function<void(double, double)> progress;
