@@ -10,3 +10,7 @@ target_link_libraries(bench_shim PRIVATE teleop::netem teleop::idl teleop::test_
 # The machine's floor for deadline misses: bare 1 kHz SCHED_FIFO loops (bench_pair.sh, soak.sh).
 add_executable(rt_floor rt_floor.cpp)
 target_link_libraries(rt_floor PRIVATE teleop::core CLI11::CLI11 Threads::Threads teleop::warnings)
+
+# recording.mcap against recording.pb for the same steps: bytes and the writer's CPU per step.
+add_executable(recording_formats recording_formats.cpp)
+target_link_libraries(recording_formats PRIVATE teleop::recording teleop::warnings)
