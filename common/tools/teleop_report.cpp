@@ -51,7 +51,8 @@ teleop::metrics::Merged merge_sides(const std::string& dir, std::vector<std::str
       notes.push_back(std::string("the ") + side + "'s recording is " +
                       (c->truncated ? "truncated" : "unfinished (no footer)") + " after " +
                       std::to_string(c->steps.size()) +
-                      " steps: that side did not end cleanly; reporting what was recorded");
+                      " steps: that side did not end cleanly; reporting what was recorded (" +
+                      c->status + ")");
     }
   }
   teleop::metrics::Merged merged = teleop::metrics::merge_sides(m, s);
@@ -204,7 +205,8 @@ LoadedRun load_run(const std::string& dir) {
       run.notes.push_back(std::string("recording ") +
                           (c.truncated ? "truncated" : "unfinished (no footer)") + " after " +
                           std::to_string(c.steps.size()) +
-                          " steps (the run did not end cleanly); reporting what was recorded");
+                          " steps (the run did not end cleanly); reporting what was recorded (" +
+                          c.status + ")");
     }
   }
   return run;
