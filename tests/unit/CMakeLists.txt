@@ -45,7 +45,7 @@ teleop_add_gtest(test_metrics LABEL unit
   LIBS teleop::metrics)
 teleop_add_gtest(test_recording LABEL unit
   SOURCES recording/test_recording.cpp
-  LIBS teleop::recording)
+  LIBS teleop::recording teleop::mcap teleop::channels)
 find_package(ZLIB REQUIRED)  # test_report reads the PNGs back (zlib comes with libprotobuf-dev)
 teleop_add_gtest(test_report LABEL unit
   SOURCES report/test_report.cpp

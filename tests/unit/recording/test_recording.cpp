@@ -6,9 +6,15 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
 #include <vector>
 
+#include "foxglove/FrameTransforms.pb.h"
+#include "teleop/channels/channels.hpp"
+#include "teleop/channels/channels.pb.h"
+#include "teleop/mcap/mcap.hpp"
 #include "teleop/recording/recording.hpp"
 
 namespace teleop::recording {
@@ -228,6 +234,86 @@ TEST(Recording, TruncatedTailIsReportedAndThePrefixRead) {
   ASSERT_GE(c.steps.size(), 45u);
   ASSERT_LT(c.steps.size(), 50u);
   for (size_t k = 0; k < c.steps.size(); ++k) EXPECT_EQ(c.steps[k].t, static_cast<double>(k));
+  std::filesystem::remove(path);
+}
+
+// The channels besides the step records, read back with the MCAP reader alone: a slave's file
+// (its own channels and /link/forward), the state as sent, the frames every 10 ms from q and the
+// link lengths, a safety event per change of mode, a link sample per new sample in use.
+TEST(Recording, McapChannelsOfASide) {
+  const std::string path = temp_path("rec-channels");
+  HeaderInfo h = header();
+  h.producer = "teleop-slave";
+  h.has_master = false;
+  h.master_length_m = {0.5, 0.5};
+  h.slave_length_m = {0.4, 0.3};
+  {
+    Writer w(path, h);
+    for (int k = 0; k < 100; ++k) {
+      StepRecord s = probe_record(k * 0.001);
+      SideRecord& r = s.of(Side::kSlave);
+      r.q[0] = 0.01 * k;
+      r.q[1] = -0.02 * k;
+      r.mode = k >= 40 && k < 60 ? 1.0 : k >= 60 && k < 70 ? 2.0 : 0.0;  // hold, resume, normal
+      r.remote_seq = k < 5 ? -1.0 : static_cast<double>(k / 3);          // a new sample every 3
+      r.age = k < 5 ? NAN : 0.0105;  // no sample yet: no age (nor a link sample)
+      r.delay = k < 5 ? NAN : 0.01;
+      w.write(s);
+    }
+  }
+  const mcap::Contents m = mcap::Reader::read(path);
+  ASSERT_TRUE(m.complete) << m.status;
+  std::map<std::string, std::uint16_t> id;
+  std::map<std::uint16_t, std::vector<const mcap::Message*>> on;
+  for (const mcap::Channel& c : m.channels) {
+    id[c.topic] = c.id;
+    EXPECT_EQ(c.message_encoding, "protobuf");
+  }
+  for (const mcap::Message& msg : m.messages) on[msg.channel_id].push_back(&msg);
+  const std::set<std::string> topics = {"/session/header", "/slave/step", "/slave/state",
+                                        "/slave/tf", "/slave/safety", "/link/forward"};
+  std::set<std::string> got;
+  for (const auto& [t, i] : id) got.insert(t);
+  EXPECT_EQ(got, topics);
+  EXPECT_EQ(on[id["/slave/step"]].size(), 100u);
+  ASSERT_EQ(on[id["/slave/state"]].size(), 100u);
+  ASSERT_EQ(on[id["/slave/tf"]].size(), 10u);  // every 10 ms
+  ASSERT_EQ(on[id["/slave/safety"]].size(), 3u);
+  EXPECT_EQ(on[id["/link/forward"]].size(), 33u);  // seq 1 (k = 5) ... 33
+
+  channels::JointState st;
+  ASSERT_TRUE(st.ParseFromString(on[id["/slave/state"]][50]->data));
+  EXPECT_EQ(on[id["/slave/state"]][50]->log_time_ns, 50'000'000u);
+  EXPECT_EQ(st.seq(), 50u);
+  EXPECT_EQ(st.flags(), 1u);  // safe hold
+  ASSERT_EQ(st.q_size(), 2);
+  EXPECT_DOUBLE_EQ(st.q(1), -1.0);
+
+  foxglove::FrameTransforms tf;
+  ASSERT_TRUE(tf.ParseFromString(on[id["/slave/tf"]][3]->data));
+  EXPECT_EQ(on[id["/slave/tf"]][3]->log_time_ns, 30'000'000u);
+  ASSERT_EQ(tf.transforms_size(), 4);
+  EXPECT_EQ(tf.transforms(2).child_frame_id(), "slave/link2");
+  EXPECT_NEAR(2 * std::atan2(tf.transforms(2).rotation().z(), tf.transforms(2).rotation().w()),
+              -0.6, 1e-12);
+  EXPECT_DOUBLE_EQ(tf.transforms(2).translation().x(), 0.4);
+
+  channels::SafetyEvent ev;
+  const std::uint32_t modes[3] = {1, 2, 0};
+  const double at[3] = {0.040, 0.060, 0.070};
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(ev.ParseFromString(on[id["/slave/safety"]][i]->data));
+    EXPECT_EQ(ev.mode(), modes[i]);
+    EXPECT_DOUBLE_EQ(ev.t(), at[i]);
+    EXPECT_EQ(ev.side(), "slave");
+  }
+  channels::LinkSample l;
+  ASSERT_TRUE(l.ParseFromString(on[id["/link/forward"]][0]->data));
+  EXPECT_EQ(l.direction(), "forward");
+  EXPECT_EQ(l.seq(), 1u);
+  EXPECT_DOUBLE_EQ(l.t(), 0.005);
+  EXPECT_NEAR(l.t_send(), 0.005 - 0.0105, 1e-15);
+  EXPECT_NEAR(l.t_recv(), l.t_send() + 0.01, 1e-15);
   std::filesystem::remove(path);
 }
 
