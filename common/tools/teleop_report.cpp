@@ -173,7 +173,9 @@ struct Args {
 };
 
 void add_options(CLI::App& app, Args& a) {
-  app.add_option("RUN_DIR", a.runs, "run directories (each with recording.mcap, or the older recording.pb)")->required();
+  app.add_option("RUN_DIR", a.runs,
+                 "run directories (each with recording.mcap, or the older recording.pb)")
+      ->required();
   app.add_option("--out", a.out_dir, "output directory")->required();
   app.add_option("--title", a.title,
                  "report title (default: the scenario's name and the controllers, e.g.\n"
@@ -202,11 +204,10 @@ LoadedRun load_run(const std::string& dir) {
     run.single = teleop::recording::read(teleop::recording::path_in(dir));
     const teleop::recording::Contents& c = run.single;
     if (!c.complete) {
-      run.notes.push_back(std::string("recording ") +
-                          (c.truncated ? "truncated" : "unfinished (no footer)") + " after " +
-                          std::to_string(c.steps.size()) +
-                          " steps (the run did not end cleanly); reporting what was recorded (" +
-                          c.status + ")");
+      run.notes.push_back(
+          std::string("recording ") + (c.truncated ? "truncated" : "unfinished (no footer)") +
+          " after " + std::to_string(c.steps.size()) +
+          " steps (the run did not end cleanly); reporting what was recorded (" + c.status + ")");
     }
   }
   return run;
@@ -337,9 +338,10 @@ std::string default_title(const Seen& seen) {
 int report(Args& a) {
   for (const std::string& dir : a.runs) {
     if (!fs::exists(teleop::recording::path_in(dir)) && !is_networked(dir)) {
-      log::error(kProg,
-                 "%s: no recording.mcap, nor master/ and slave/ recordings (is it a run directory?)",
-                 dir.c_str());
+      log::error(
+          kProg,
+          "%s: no recording.mcap, nor master/ and slave/ recordings (is it a run directory?)",
+          dir.c_str());
       return 2;
     }
   }

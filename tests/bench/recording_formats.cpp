@@ -21,8 +21,7 @@ double cpu_s() {
 }
 
 template <class W>
-void write_as(const char* label, const std::string& path,
-              const teleop::recording::Contents& c) {
+void write_as(const char* label, const std::string& path, const teleop::recording::Contents& c) {
   const double t0 = cpu_s();
   {
     W w(path, c.header);
@@ -38,11 +37,12 @@ void write_as(const char* label, const std::string& path,
   const double read_s = cpu_s() - t1;
   const auto bytes = std::filesystem::file_size(path);
   const double n = static_cast<double>(c.steps.size());
-  std::printf("%-15s %10ju bytes, %7.1f B/step; write %6.2f us/step CPU (%.2f %% of a core at "
-              "1 kHz), read %5.2f us/step; %zu steps back, %s\n",
-              label, static_cast<std::uintmax_t>(bytes), static_cast<double>(bytes) / n,
-              write_s / n * 1e6, write_s / n * 1e3 * 100, read_s / n * 1e6, back.steps.size(),
-              back.complete ? "complete" : "INCOMPLETE");
+  std::printf(
+      "%-15s %10ju bytes, %7.1f B/step; write %6.2f us/step CPU (%.2f %% of a core at "
+      "1 kHz), read %5.2f us/step; %zu steps back, %s\n",
+      label, static_cast<std::uintmax_t>(bytes), static_cast<double>(bytes) / n, write_s / n * 1e6,
+      write_s / n * 1e3 * 100, read_s / n * 1e6, back.steps.size(),
+      back.complete ? "complete" : "INCOMPLETE");
 }
 
 }  // namespace

@@ -195,15 +195,16 @@ void rewrite(const fs::path& from, const fs::path& to, Edit edit) {
 TEST(ReportCli, OlderRecordingsTakeTheirWindowsFromTheScenarioTextOrSaySoInReportMd) {
   const fs::path sim = case3("older-source");
   // A run directory of before MCAP: recording.pb (format 2), read by teleop-report as before.
-  rewrite<teleop::recording::LegacyWriter>(sim, kOut / "older", [](teleop::recording::HeaderInfo& h) {
-    h.has_scenario_summary = false;
-    h.scenario_windows.clear();
-    // As make demo's replay had it: a trace relative to a directory that is not the scenario's.
-    const std::size_t forward =
-        h.scenario_text.find("forward {", h.scenario_text.find("\nnetwork {"));
-    ASSERT_NE(forward, std::string::npos) << h.scenario_text;
-    h.scenario_text.insert(forward + 9, "\n    trace_file: \"run/slave/packets_in.csv\"");
-  });
+  rewrite<teleop::recording::LegacyWriter>(
+      sim, kOut / "older", [](teleop::recording::HeaderInfo& h) {
+        h.has_scenario_summary = false;
+        h.scenario_windows.clear();
+        // As make demo's replay had it: a trace relative to a directory that is not the scenario's.
+        const std::size_t forward =
+            h.scenario_text.find("forward {", h.scenario_text.find("\nnetwork {"));
+        ASSERT_NE(forward, std::string::npos) << h.scenario_text;
+        h.scenario_text.insert(forward + 9, "\n    trace_file: \"run/slave/packets_in.csv\"");
+      });
   const fs::path out = kOut / "older-report";
   fs::remove_all(out);
   auto r = run_shell("cd / && " TELEOP_REPORT_BIN " " + (kOut / "older").string() + " --out " +

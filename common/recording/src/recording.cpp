@@ -362,7 +362,6 @@ Contents read_pb(const std::string& path) {
   return c;
 }
 
-
 // recording.mcap: the header on /session/header, each side's steps on /<side>/step (a step
 // message of that side's fields), joined back into StepRecords on their log time.
 Contents read_mcap(const std::string& path) {
@@ -412,7 +411,8 @@ Contents read_mcap(const std::string& path) {
     sc.pool = std::make_unique<gp::DescriptorPool>();
     for (const gp::FileDescriptorProto& f : set.file()) sc.pool->BuildFile(f);
     const gp::Descriptor* d = sc.pool->FindMessageTypeByName(schema->name);
-    if (!d) throw std::runtime_error(path + ": the schema of " + ch.topic + " has no " + schema->name);
+    if (!d)
+      throw std::runtime_error(path + ": the schema of " + ch.topic + " has no " + schema->name);
     sc.factory = std::make_unique<gp::DynamicMessageFactory>(sc.pool.get());
     sc.msg.reset(sc.factory->GetPrototype(d)->New());
     sc.layout = layout_of(d, c.header);
@@ -481,8 +481,7 @@ struct Writer::Impl {
     std::unique_ptr<gp::DynamicMessageFactory> factory;
     std::unique_ptr<gp::Message> step;  // reused, so its repeated fields keep their capacity
     Layout layout;
-    std::uint16_t step_ch = 0, state_ch = 0, tf_ch = 0, safety_ch = 0, external_ch = 0,
-                  link_ch = 0;
+    std::uint16_t step_ch = 0, state_ch = 0, tf_ch = 0, safety_ch = 0, external_ch = 0, link_ch = 0;
     std::vector<double> length_m;
     double mode = 0.0;
     double remote_seq = -1.0;

@@ -31,8 +31,8 @@ TEST(Channels, TopicNames) {
 
 // Builds the set in an empty pool, file by file, as MCAP readers do: fails if a dependency
 // comes after its user or is missing.
-const gp::Descriptor* build(const std::string& bytes, const std::string& name, gp::DescriptorPool* pool,
-                            std::vector<std::string>* files) {
+const gp::Descriptor* build(const std::string& bytes, const std::string& name,
+                            gp::DescriptorPool* pool, std::vector<std::string>* files) {
   gp::FileDescriptorSet set;
   EXPECT_TRUE(set.ParseFromString(bytes));
   for (const gp::FileDescriptorProto& f : set.file()) {
@@ -48,14 +48,12 @@ TEST(Channels, DescriptorSetIsSelfContainedDependenciesFirst) {
   const gp::Descriptor* d = build(descriptor_set(foxglove::FrameTransforms::descriptor()),
                                   kFrameTransformsSchema, &pool, &files);
   ASSERT_NE(d, nullptr);
-  const std::vector<std::string> want = {"foxglove/Quaternion.proto", "foxglove/Vector3.proto",
-                                         "google/protobuf/timestamp.proto",
-                                         "foxglove/FrameTransform.proto",
-                                         "foxglove/FrameTransforms.proto"};
+  const std::vector<std::string> want = {
+      "foxglove/Quaternion.proto", "foxglove/Vector3.proto", "google/protobuf/timestamp.proto",
+      "foxglove/FrameTransform.proto", "foxglove/FrameTransforms.proto"};
   EXPECT_EQ(files, want);
-  for (const gp::Descriptor* ours :
-       {JointState::descriptor(), SafetyEvent::descriptor(), LinkSample::descriptor(),
-        ExternalInput::descriptor()}) {
+  for (const gp::Descriptor* ours : {JointState::descriptor(), SafetyEvent::descriptor(),
+                                     LinkSample::descriptor(), ExternalInput::descriptor()}) {
     const std::string name = ours->full_name();
     gp::DescriptorPool p;
     std::vector<std::string> f;
@@ -78,9 +76,8 @@ TEST(Channels, FoxgloveSchemasAsPublished) {
     int number;
     const char* type;
   };
-  for (const F& f : {F{"timestamp", 1, "google.protobuf.Timestamp"},
-                     F{"parent_frame_id", 2, ""}, F{"child_frame_id", 3, ""},
-                     F{"translation", 4, "foxglove.Vector3"},
+  for (const F& f : {F{"timestamp", 1, "google.protobuf.Timestamp"}, F{"parent_frame_id", 2, ""},
+                     F{"child_frame_id", 3, ""}, F{"translation", 4, "foxglove.Vector3"},
                      F{"rotation", 5, "foxglove.Quaternion"}}) {
     const gp::FieldDescriptor* fd = ft->FindFieldByName(f.name);
     ASSERT_NE(fd, nullptr) << f.name;
@@ -89,7 +86,8 @@ TEST(Channels, FoxgloveSchemasAsPublished) {
       EXPECT_EQ(fd->message_type()->full_name(), f.type);
     }
   }
-  const gp::FieldDescriptor* ts = foxglove::FrameTransforms::descriptor()->FindFieldByName("transforms");
+  const gp::FieldDescriptor* ts =
+      foxglove::FrameTransforms::descriptor()->FindFieldByName("transforms");
   ASSERT_NE(ts, nullptr);
   EXPECT_EQ(ts->number(), 1);
   EXPECT_TRUE(ts->is_repeated());
@@ -111,7 +109,8 @@ P apply(const foxglove::FrameTransform& t, P p) {
   // v' = v + 2 w (u x v) + 2 u x (u x v), u = (qx, qy, qz)
   const double cx = qy * p.z - qz * p.y, cy = qz * p.x - qx * p.z, cz = qx * p.y - qy * p.x;
   const double dx = qy * cz - qz * cy, dy = qz * cx - qx * cz, dz = qx * cy - qy * cx;
-  return {p.x + 2 * (qw * cx + dx) + t.translation().x(), p.y + 2 * (qw * cy + dy) + t.translation().y(),
+  return {p.x + 2 * (qw * cx + dx) + t.translation().x(),
+          p.y + 2 * (qw * cy + dy) + t.translation().y(),
           p.z + 2 * (qw * cz + dz) + t.translation().z()};
 }
 

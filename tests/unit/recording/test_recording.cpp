@@ -191,7 +191,7 @@ TEST(Recording, TruncatedMcapReadsItsCompleteChunks) {
     Writer w(path, header());
     for (int k = 0; k < 50; ++k) {
       w.write(probe_record(k * 0.001));
-      if (k % 10 == 9) w.flush();  // as the recorder does: a chunk per flush
+      if (k % 10 == 9) w.flush();                  // as the recorder does: a chunk per flush
       if (k == 39) cut = w.bytes_written() + 100;  // into the chunk of steps 40..49
     }
   }
@@ -270,8 +270,8 @@ TEST(Recording, McapChannelsOfASide) {
     EXPECT_EQ(c.message_encoding, "protobuf");
   }
   for (const mcap::Message& msg : m.messages) on[msg.channel_id].push_back(&msg);
-  const std::set<std::string> topics = {"/session/header", "/slave/step", "/slave/state",
-                                        "/slave/tf", "/slave/safety", "/link/forward"};
+  const std::set<std::string> topics = {"/session/header", "/slave/step",   "/slave/state",
+                                        "/slave/tf",       "/slave/safety", "/link/forward"};
   std::set<std::string> got;
   for (const auto& [t, i] : id) got.insert(t);
   EXPECT_EQ(got, topics);

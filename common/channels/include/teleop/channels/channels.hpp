@@ -9,7 +9,7 @@
 //   /<side>/state     teleop.channels.JointState   every step, the state as the side sends it
 //   /<side>/tf        foxglove.FrameTransforms     the arm's frames (the recorder: every 10 ms)
 //   /<side>/safety    teleop.channels.SafetyEvent  on each change of the safety mode
-//   /<side>/external  teleop.channels.ExternalInput the operator's torque (the recorder: master only)
+//   /<side>/external  teleop.channels.ExternalInput  the operator's torque (recorded: master)
 //   /link/forward     teleop.channels.LinkSample   master -> slave
 //   /link/backward    teleop.channels.LinkSample   slave -> master
 // <side> is "master" or "slave".
