@@ -45,7 +45,7 @@ teleop_add_gtest(test_metrics LABEL unit
   LIBS teleop::metrics)
 teleop_add_gtest(test_recording LABEL unit
   SOURCES recording/test_recording.cpp
-  LIBS teleop::recording)
+  LIBS teleop::recording teleop::mcap teleop::channels)
 find_package(ZLIB REQUIRED)  # test_report reads the PNGs back (zlib comes with libprotobuf-dev)
 teleop_add_gtest(test_report LABEL unit
   SOURCES report/test_report.cpp
@@ -96,3 +96,7 @@ target_include_directories(test_scenario_doc SYSTEM PRIVATE ${PROJECT_BINARY_DIR
 teleop_add_gtest(test_mcap LABEL unit TIMEOUT 120
   SOURCES mcap/test_mcap.cpp
   LIBS teleop::mcap ZLIB::ZLIB)
+# The channel definitions shared by the recorder and the live monitor (common/channels).
+teleop_add_gtest(test_channels LABEL unit
+  SOURCES channels/test_channels.cpp
+  LIBS teleop::channels)
