@@ -9,7 +9,7 @@ add_custom_command(
   DEPENDS ${page_src} ${PROJECT_SOURCE_DIR}/cmake/embed_file.cmake
   COMMENT "Embedding the monitor's page")
 
-add_library(teleop_monitor src/view.cpp src/server.cpp ${page_cpp})
+add_library(teleop_monitor src/view.cpp src/server.cpp src/foxglove.cpp ${page_cpp})
 add_library(teleop::monitor ALIAS teleop_monitor)
 target_include_directories(teleop_monitor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(teleop_monitor PUBLIC teleop::transport teleop::core Boost::headers

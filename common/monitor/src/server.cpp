@@ -4,6 +4,7 @@
 
 #include <time.h>
 
+#include <algorithm>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/steady_timer.hpp>
@@ -12,6 +13,7 @@
 #include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <stdexcept>
 #include <vector>
 
@@ -121,12 +123,154 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   bool open_ = false, writing_ = false;
 };
 
+// A Foxglove-protocol client (foxglove.hpp): serverInfo and advertise first, then the binary
+// messages of the channels it subscribes to. Two queues: the protocol's text messages (never
+// dropped; a client that makes more than kMaxControl of them wait is closed) before the data
+// messages (bounded: the oldest dropped and counted).
+class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
+ public:
+  static constexpr std::size_t kMaxControl = 64;
+
+  FoxgloveSession(tcp::socket&& socket, std::size_t queue,
+                  std::shared_ptr<const std::vector<foxglove::Channel>> channels)
+      : ws_(std::move(socket)), data_(queue), channels_(std::move(channels)) {
+    beast::error_code ec;
+    beast::get_lowest_layer(ws_).socket().set_option(net::socket_base::send_buffer_size(65536), ec);
+  }
+
+  template <class Request, class OnOpen>
+  void start(const Request& req, OnOpen on_open) {
+    websocket::stream_base::timeout t =
+        websocket::stream_base::timeout::suggested(beast::role_type::server);
+    t.handshake_timeout = std::chrono::seconds(2);
+    ws_.set_option(t);
+    ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& res) {
+      res.set(http::field::sec_websocket_protocol, foxglove::kSubprotocol);
+      res.set(http::field::server, "teleop-monitor");
+    }));
+    ws_.read_message_max(65536);  // subscribe requests; nothing else is taken from a client
+    ws_.async_accept(req, [self = shared_from_this(), on_open](beast::error_code ec) {
+      if (ec) return;
+      self->open_ = true;
+      on_open(self);
+      self->read();
+    });
+  }
+
+  /// A protocol message (text): queued before any data message, never dropped.
+  void push_text(std::string text) {
+    if (!open_) return;
+    if (control_.size() >= kMaxControl) {  // it asks faster than it reads
+      close();
+      return;
+    }
+    control_.push_back(std::make_shared<const std::string>(std::move(text)));
+    if (!writing_) write_next();
+  }
+
+  /// `m` to each of this client's subscriptions on its channel.
+  void push(const foxglove::Message& m) {
+    if (!open_ || !m.payload) return;
+    for (std::uint32_t sub : subs_.on_channel(m.channel_id)) {
+      data_.push(std::make_shared<const std::string>(
+          foxglove::message_data(sub, m.log_time_ns, *m.payload)));
+    }
+    if (!writing_) write_next();
+  }
+
+  void close() {
+    if (!open_) return;
+    open_ = false;
+    if (writing_) {
+      beast::error_code ec;
+      beast::get_lowest_layer(ws_).socket().close(ec);
+      return;
+    }
+    ws_.async_close(websocket::close_code::going_away,
+                    [self = shared_from_this()](beast::error_code) {});
+  }
+
+  bool is_open() const noexcept { return open_; }
+  std::uint64_t dropped() const noexcept { return data_.dropped(); }
+  std::uint64_t sent() const noexcept { return sent_; }
+
+ private:
+  void write_next() {
+    Frame f;
+    bool binary = false;
+    if (!control_.empty()) {
+      f = std::move(control_.front());
+      control_.pop_front();
+    } else if ((f = data_.pop())) {
+      binary = true;
+    } else {
+      return;
+    }
+    writing_ = true;
+    in_flight_ = std::move(f);
+    ws_.binary(binary);
+    ws_.async_write(net::buffer(*in_flight_),
+                    [self = shared_from_this(), binary](beast::error_code ec, std::size_t) {
+                      self->writing_ = false;
+                      self->in_flight_.reset();
+                      if (ec) {
+                        self->open_ = false;
+                        return;
+                      }
+                      if (binary) ++self->sent_;
+                      if (self->open_) self->write_next();
+                    });
+  }
+
+  void read() {
+    ws_.async_read(rbuf_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) {
+        self->open_ = false;
+        return;
+      }
+      if (self->ws_.got_text()) {
+        const foxglove::ClientRequest r =
+            foxglove::parse_client(beast::buffers_to_string(self->rbuf_.data()));
+        for (const std::string& problem : self->subs_.apply(r, *self->channels_)) {
+          self->push_text(foxglove::status(
+              r.kind == foxglove::ClientRequest::Kind::kUnsupported ? 1 : 2, problem));
+        }
+      }  // binary (client publishing, service calls): not offered, ignored
+      self->rbuf_.consume(self->rbuf_.size());
+      if (self->open_) self->read();
+    });
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  std::deque<Frame> control_;
+  FrameQueue data_;
+  std::shared_ptr<const std::vector<foxglove::Channel>> channels_;
+  foxglove::Subscriptions subs_;
+  Frame in_flight_;
+  beast::flat_buffer rbuf_;
+  bool open_ = false, writing_ = false;
+  std::uint64_t sent_ = 0;
+};
+
+// Whether any Sec-WebSocket-Protocol header of `req` offers foxglove.websocket.v1.
+template <class Request>
+bool offers_foxglove(const Request& req) {
+  for (auto [it, end] = req.equal_range(http::field::sec_websocket_protocol); it != end; ++it) {
+    const auto v = it->value();
+    if (foxglove::offers_subprotocol(std::string_view(v.data(), v.size()))) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   ServerOptions opt;
   SessionView& view;
   std::function<FrameExtras()> extras;
+  FoxgloveFeed* feed;
+  std::shared_ptr<const std::vector<foxglove::Channel>> fox_channels;  // the feed's, copied
+  std::string session_id;  // serverInfo's: this server's start (CLOCK_REALTIME ns)
   net::io_context ioc{1};
   tcp::acceptor acceptor{ioc};
   net::steady_timer tick{ioc};
@@ -134,6 +278,9 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   std::chrono::steady_clock::time_point next_tick;
   std::vector<std::weak_ptr<WsSession>> clients;
   std::uint64_t dropped_gone = 0;  // frames dropped for clients that have left
+  std::vector<std::weak_ptr<FoxgloveSession>> fox_clients;
+  std::uint64_t fox_dropped_gone = 0;  // messages dropped for Foxglove clients that have left
+  std::vector<foxglove::Message> fox_messages;  // this tick's
   Frame latest;
   // The last backfill_s of frames, oldest first from `ring_next` once full: a fixed ring, so the
   // monitor holds at most rate x backfill_s frames however long it runs.
@@ -142,8 +289,14 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   int stop_signal = 0;
   bool stopping = false;
 
-  Impl(const ServerOptions& o, SessionView& v, std::function<FrameExtras()> e)
-      : opt(o), view(v), extras(std::move(e)) {
+  Impl(const ServerOptions& o, SessionView& v, std::function<FrameExtras()> e, FoxgloveFeed* f)
+      : opt(o),
+        view(v),
+        extras(std::move(e)),
+        feed(f),
+        fox_channels(f ? std::make_shared<const std::vector<foxglove::Channel>>(f->channels())
+                       : nullptr),
+        session_id(std::to_string(clock_ns(CLOCK_REALTIME))) {
     const double n = std::ceil(o.rate_hz * o.backfill_s);
     ring_cap = n > 0 ? static_cast<std::size_t>(n) : 0;
     ring.reserve(ring_cap);
@@ -179,6 +332,9 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   int live_clients() {
     int n = 0;
     for (auto& w : clients) {
+      if (auto c = w.lock(); c && c->is_open()) ++n;
+    }
+    for (auto& w : fox_clients) {
       if (auto c = w.lock(); c && c->is_open()) ++n;
     }
     return n;
@@ -221,6 +377,25 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
     void on_request() {
       http::request<http::string_body> req = parser->release();
       const std::string target(req.target());
+      // Foxglove and Lichtblick open ws://HOST:PORT (any path) offering the subprotocol.
+      if (websocket::is_upgrade(req) && server->feed && offers_foxglove(req)) {
+        if (server->stopping || server->live_clients() >= server->opt.max_clients) {
+          respond(req, http::status::service_unavailable, "text/plain", "too many clients\n");
+          return;
+        }
+        stream.expires_never();
+        const std::size_t queue =
+            server->opt.client_queue * std::max<std::size_t>(1, server->fox_channels->size());
+        auto fc =
+            std::make_shared<FoxgloveSession>(stream.release_socket(), queue, server->fox_channels);
+        fc->start(req, [srv = server](const std::shared_ptr<FoxgloveSession>& c) {
+          srv->fox_clients.push_back(c);
+          c->push_text(
+              foxglove::server_info("teleop-monitor", srv->session_id, srv->feed->metadata()));
+          c->push_text(foxglove::advertise(*srv->fox_channels));
+        });
+        return;
+      }
       if (websocket::is_upgrade(req) && target == "/ws") {
         if (server->stopping || server->live_clients() >= server->opt.max_clients) {
           respond(req, http::status::service_unavailable, "text/plain", "too many clients\n");
@@ -309,6 +484,31 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
     clients.swap(kept);
     ex.clients = static_cast<int>(live.size());
     ex.dropped = dropped;
+    std::vector<std::shared_ptr<FoxgloveSession>> fox_live;
+    std::uint64_t fox_dropped = fox_dropped_gone;
+    std::vector<std::weak_ptr<FoxgloveSession>> fox_kept;
+    for (auto& w : fox_clients) {
+      auto c = w.lock();
+      if (!c) continue;
+      fox_dropped += c->dropped();
+      if (!c->is_open()) {
+        fox_dropped_gone += c->dropped();
+        continue;
+      }
+      fox_live.push_back(c);
+      fox_kept.push_back(c);
+    }
+    fox_clients.swap(fox_kept);
+    ex.foxglove_clients = static_cast<int>(fox_live.size());
+    ex.foxglove_dropped = fox_dropped;
+    if (feed) {
+      // Polled with no client too, so that a client's first messages are new ones.
+      fox_messages.clear();
+      feed->poll(fox_messages);
+      for (auto& c : fox_live) {
+        for (const foxglove::Message& m : fox_messages) c->push(m);
+      }
+    }
     latest = std::make_shared<const std::string>(
         view.frame(clock_ns(CLOCK_MONOTONIC), clock_ns(CLOCK_REALTIME), ex));
     keep(latest);
@@ -325,11 +525,15 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
     for (auto& w : clients) {
       if (auto c = w.lock()) c->close();
     }
+    for (auto& w : fox_clients) {
+      if (auto c = w.lock()) c->close();
+    }
   }
 };
 
-Server::Server(const ServerOptions& options, SessionView& view, std::function<FrameExtras()> extras)
-    : impl_(std::make_shared<Impl>(options, view, std::move(extras))) {
+Server::Server(const ServerOptions& options, SessionView& view, std::function<FrameExtras()> extras,
+               FoxgloveFeed* foxglove)
+    : impl_(std::make_shared<Impl>(options, view, std::move(extras), foxglove)) {
   Impl& m = *impl_;
   const std::string where = options.listen_host + ":" + std::to_string(options.listen_port);
   beast::error_code ec;

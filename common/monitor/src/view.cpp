@@ -291,7 +291,9 @@ std::string SessionView::frame(std::int64_t now_mono_ns, std::int64_t now_unix_n
   json::Object mon;
   mon.integer("clients", extras.clients)
       .uinteger("dropped", extras.dropped)
-      .uinteger("rejected", rejected_);
+      .uinteger("rejected", rejected_)
+      .integer("foxglove_clients", extras.foxglove_clients)
+      .uinteger("foxglove_dropped", extras.foxglove_dropped);
   f.object("monitor", mon);
   return f.text();
 }

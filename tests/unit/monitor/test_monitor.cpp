@@ -296,11 +296,15 @@ TEST(MonitorFrame, ExtrasAreShown) {
   FrameExtras ex;
   ex.clients = 5;
   ex.dropped = 42;
+  ex.foxglove_clients = 2;
+  ex.foxglove_dropped = 7;
   ex.health[0].writers = 1;
   ex.health[1].liveliness_lost = 3;
   const Json f = frame_at(v, kMono0, ex);
   EXPECT_EQ(f["monitor"]["clients"].num(), 5);
   EXPECT_EQ(f["monitor"]["dropped"].num(), 42);
+  EXPECT_EQ(f["monitor"]["foxglove_clients"].num(), 2);
+  EXPECT_EQ(f["monitor"]["foxglove_dropped"].num(), 7);
   EXPECT_EQ(f["master"]["writers"].num(), 1);
   EXPECT_EQ(f["slave"]["liveliness_lost"].num(), 3);
 }

@@ -1,14 +1,19 @@
 // teleop-monitor's HTTP and WebSocket server (Boost.Beast): GET / is the page, GET /frame.json
 // the newest frame, /ws a WebSocket that first sends the last backfill_s of frames in one message
-// and then streams one JSON frame per display tick. One thread
-// runs it (run()); the DDS listener threads only feed the SessionView.
+// and then streams one JSON frame per display tick. A WebSocket upgrade on any path that offers
+// the subprotocol foxglove.websocket.v1 gets the Foxglove protocol instead (foxglove.hpp): the
+// FoxgloveFeed's channels and, each display tick, its new messages. One thread runs it (run());
+// the DDS listener threads only feed the SessionView.
 #pragma once
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
+#include "teleop/monitor/foxglove.hpp"
 #include "teleop/monitor/view.hpp"
 
 namespace teleop::monitor {
@@ -21,15 +26,32 @@ struct ServerOptions {
   /// The last frames kept and sent to a new WebSocket client first, as one "backfill" message,
   /// so that its plots show the whole window at once [s]; 0: none.
   double backfill_s = 10.0;
-  int max_clients = 64;        ///< more WebSocket clients are refused (503)
+  int max_clients = 64;        ///< more WebSocket clients (both kinds) are refused (503)
   bool handle_signals = true;  ///< SIGINT / SIGTERM end run() (caught from construction on)
+};
+
+/// What the server offers Foxglove-protocol clients. Called on the network thread only.
+class FoxgloveFeed {
+ public:
+  virtual ~FoxgloveFeed() = default;
+  /// The channels, advertised to every Foxglove client as it connects (fixed: ids stay).
+  virtual const std::vector<foxglove::Channel>& channels() const = 0;
+  /// serverInfo's metadata for a client connecting now.
+  virtual std::map<std::string, std::string> metadata() const { return {}; }
+  /// Appends the messages new since the last call (once per display tick); each goes to the
+  /// clients subscribed to its channel.
+  virtual void poll(std::vector<foxglove::Message>& out) = 0;
 };
 
 class Server {
  public:
   /// Binds the listening socket; throws std::runtime_error ("cannot listen on HOST:PORT: why").
-  /// `extras` is called on the network thread each tick for the DDS health.
-  Server(const ServerOptions& options, SessionView& view, std::function<FrameExtras()> extras);
+  /// `extras` is called on the network thread each tick for the DDS health. Without a
+  /// `foxglove` feed an upgrade offering foxglove.websocket.v1 is an ordinary one (/ws only).
+  /// Each Foxglove client has a queue of client_queue x (its channels) messages (so about
+  /// client_queue ticks): when full, the oldest is dropped and counted.
+  Server(const ServerOptions& options, SessionView& view, std::function<FrameExtras()> extras,
+         FoxgloveFeed* foxglove = nullptr);
   ~Server();
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;

@@ -38,6 +38,8 @@ struct FrameExtras {
   std::array<transport::ObserverHealth, 2> health{};  ///< master, slave
   int clients = 0;                                    ///< WebSocket clients connected
   std::uint64_t dropped = 0;                          ///< frames dropped for slow clients so far
+  int foxglove_clients = 0;                           ///< Foxglove-protocol clients connected
+  std::uint64_t foxglove_dropped = 0;  ///< messages dropped for slow Foxglove clients so far
 };
 
 /// Thread-safe: on_state / on_session from the DDS threads, frame() from the network thread.
