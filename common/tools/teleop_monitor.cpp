@@ -1,13 +1,16 @@
-// teleop-monitor: watch a running session live in a browser. A third, read-only DDS participant
-// (it subscribes to both state topics and the session topic, never writes) and a small HTTP /
-// WebSocket server: GET / is the page, /ws streams one JSON frame per display tick, /frame.json
-// is the newest frame (docs/monitor.md).
+// teleop-monitor: watch a running session live in a browser, or in Foxglove / Lichtblick. A third,
+// read-only DDS participant (it subscribes to both state topics and the session topic, never
+// writes) and a small HTTP / WebSocket server: GET / is the page, /ws streams one JSON frame per
+// display tick, /frame.json is the newest frame, and a WebSocket offering the subprotocol
+// foxglove.websocket.v1 (on any path) gets the recording's channels in the Foxglove protocol
+// (docs/monitor.md).
 #include <sys/resource.h>
 #include <time.h>
 
 #include <cerrno>
 #include <csignal>
 #include <cstring>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,6 +18,7 @@
 #include "teleop/cli/cli.hpp"
 #include "teleop/core/log.hpp"
 #include "teleop/core/validation.hpp"
+#include "teleop/monitor/channel_feed.hpp"
 #include "teleop/monitor/server.hpp"
 #include "teleop/monitor/view.hpp"
 #include "teleop/transport/observer.hpp"
@@ -43,7 +47,7 @@ struct Args {
   std::string listen = "127.0.0.1:8080", security_dir;
   monitor::ServerOptions so;
   monitor::ViewOptions vo;
-  bool quiet = false;
+  bool quiet = false, no_foxglove = false;
   int nice = 10;
 };
 
@@ -60,6 +64,11 @@ void add_options(CLI::App& app, Args& a) {
   app.add_option("--client-queue", a.so.client_queue,
                  "frames waiting per client before the oldest is dropped")
       ->check(CLI::Range(1, 1000));
+  app.add_option("--foxglove-queue", a.so.foxglove_queue,
+                 "messages waiting per Foxglove client before the oldest is dropped")
+      ->check(CLI::Range(16, 100000));
+  app.add_flag("--no-foxglove", a.no_foxglove,
+               "no Foxglove WebSocket protocol (foxglove.websocket.v1): the page and /ws only");
   app.add_option("--backfill", a.so.backfill_s,
                  "seconds of frames a new client gets first (its plots' whole window)")
       ->check(CLI::Range(0.0, 60.0));
@@ -104,24 +113,29 @@ bool check_args(Args& a) {
 // The page and the DDS participant until SIGINT or SIGTERM.
 int serve(const Args& a) {
   monitor::SessionView view(a.vo);
+  std::unique_ptr<monitor::ChannelFeed> feed;  // before the server, which uses it
+  if (!a.no_foxglove) feed = std::make_unique<monitor::ChannelFeed>(view);
   transport::Observer* observer = nullptr;  // set below; the server reads it on its thread
   // The server first: it catches SIGINT and SIGTERM from here on.
-  monitor::Server server(a.so, view, [&observer] {
-    monitor::FrameExtras ex;
-    if (observer) {
-      ex.health = {observer->health(transport::Side::kMaster),
-                   observer->health(transport::Side::kSlave)};
-    }
-    return ex;
-  });
+  monitor::Server server(
+      a.so, view,
+      [&observer] {
+        monitor::FrameExtras ex;
+        if (observer) {
+          ex.health = {observer->health(transport::Side::kMaster),
+                       observer->health(transport::Side::kSlave)};
+        }
+        return ex;
+      },
+      feed.get());
   transport::Observer dds(a.oo, view);
   observer = &dds;
   if (!a.quiet) {
     std::string peers;
     for (const std::string& p : a.oo.peers) peers += (peers.empty() ? "" : ",") + p;
-    log::info(kProg, "http://%s:%u/ (WebSocket /ws), DDS domain %d, peers %s",
-              a.so.listen_host.c_str(), static_cast<unsigned>(server.port()), a.oo.domain,
-              peers.c_str());
+    log::info(kProg, "http://%s:%u/ (WebSocket /ws%s), DDS domain %d, peers %s",
+              a.so.listen_host.c_str(), static_cast<unsigned>(server.port()),
+              feed ? "; Foxglove WebSocket on the same port" : "", a.oo.domain, peers.c_str());
   }
   const int sig = server.run();
   if (!a.quiet)
@@ -137,7 +151,8 @@ int serve(const Args& a) {
 int main(int argc, char** argv) {
   CLI::App app{
       "teleop-monitor: a read-only DDS participant on a running teleop session that serves a\n"
-      "live page (GET /) and a WebSocket stream of JSON frames (/ws; newest frame: /frame.json).\n"
+      "live page (GET /) and a WebSocket stream of JSON frames (/ws; newest frame: /frame.json),\n"
+      "and the recording's channels to Foxglove or Lichtblick (Foxglove WebSocket, same port).\n"
       "It only subscribes and cannot affect the pair. Start it before or after the pair."};
   Args a;
   add_options(app, a);

@@ -77,7 +77,7 @@ target_compile_options(test_runtime_no_alloc PRIVATE
   -include ${PROJECT_SOURCE_DIR}/tests/support/eigen_no_malloc.hpp)
 teleop_add_gtest(test_monitor LABEL unit
   SOURCES monitor/test_monitor.cpp monitor/test_foxglove.cpp
-  LIBS teleop::monitor)
+  LIBS teleop::monitor teleop::channels)
 # The one JSON writer and the one CSV reader of common/core.
 target_sources(test_core PRIVATE core/test_json_writer.cpp)
 target_sources(test_core PRIVATE core/test_csv.cpp)

@@ -59,6 +59,14 @@ void SessionView::on_state(Side side, const transport::StateSample& s,
   d.have = true;
   d.s = s;
   d.writer = writer;
+  if (keep_cap_ > 0) {
+    auto& kept = kept_[side == Side::kMaster ? 0 : 1];
+    if (kept.size() >= keep_cap_) {
+      kept.pop_front();
+      ++kept_dropped_;
+    }
+    kept.push_back(s);
+  }
   // The clock offset as the master estimates it (docs/design.md#clocks-and-delays), from the
   // echoes only: the master's echo of slave sample X gives t3 = X's send time and t4; X's own
   // echo gives t1, t2.
@@ -92,6 +100,28 @@ void SessionView::on_session(const transport::SessionDigest& d) {
     return;
   }
   if (const auto m = transport::clock_mode_from_string(d.clock_mode)) mode_ = *m;
+}
+
+void SessionView::keep_samples(std::size_t capacity) {
+  std::lock_guard<std::mutex> lock(mu_);
+  keep_cap_ = capacity;
+  for (auto& k : kept_) {
+    while (k.size() > keep_cap_) {
+      k.pop_front();
+      ++kept_dropped_;
+    }
+  }
+}
+
+void SessionView::take_samples(Taken& out) {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (std::size_t k = 0; k < 2; ++k) {
+    out.samples[k].clear();
+    out.samples[k].insert(out.samples[k].end(), kept_[k].begin(), kept_[k].end());
+    kept_[k].clear();
+  }
+  out.digest = {master_.digest, slave_.digest};
+  out.dropped = kept_dropped_;
 }
 
 std::uint64_t SessionView::rejected() const {

@@ -23,6 +23,9 @@ struct ServerOptions {
   std::uint16_t listen_port = 8080;  ///< 0: any free port (see Server::port())
   double rate_hz = 50.0;             ///< display ticks (frames) per second
   std::size_t client_queue = 8;      ///< frames waiting per client before the oldest is dropped
+  /// Messages waiting per Foxglove client before the oldest is dropped (a state channel brings
+  /// about 1000 a second per side).
+  std::size_t foxglove_queue = 1024;
   /// The last frames kept and sent to a new WebSocket client first, as one "backfill" message,
   /// so that its plots show the whole window at once [s]; 0: none.
   double backfill_s = 10.0;
@@ -48,8 +51,8 @@ class Server {
   /// Binds the listening socket; throws std::runtime_error ("cannot listen on HOST:PORT: why").
   /// `extras` is called on the network thread each tick for the DDS health. Without a
   /// `foxglove` feed an upgrade offering foxglove.websocket.v1 is an ordinary one (/ws only).
-  /// Each Foxglove client has a queue of client_queue x (its channels) messages (so about
-  /// client_queue ticks): when full, the oldest is dropped and counted.
+  /// Each Foxglove client has a queue of foxglove_queue messages: when full, the oldest is
+  /// dropped and counted. `foxglove` must outlive the server.
   Server(const ServerOptions& options, SessionView& view, std::function<FrameExtras()> extras,
          FoxgloveFeed* foxglove = nullptr);
   ~Server();

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "teleop/transport/clock_sync.hpp"
 #include "teleop/transport/endpoint.hpp"
@@ -59,6 +60,19 @@ class SessionView final : public transport::ObserverSink {
   /// Samples refused so far (not finite, wrong DOF, absurd magnitude or time).
   std::uint64_t rejected() const;
 
+  /// Every accepted sample since the last take_samples(), per side in arrival order, and the
+  /// newest digests: what the monitor passes on to Foxglove clients.
+  struct Taken {
+    std::array<std::vector<transport::StateSample>, 2> samples;  ///< master, slave
+    std::array<std::optional<transport::SessionDigest>, 2> digest;
+    std::uint64_t dropped = 0;  ///< samples not kept so far (more than `capacity` between takes)
+  };
+  /// From now on keeps the accepted samples for take_samples(), at most `capacity` per side
+  /// between two takes (beyond: the oldest go, counted); 0 keeps none (the default).
+  void keep_samples(std::size_t capacity);
+  /// Moves the kept samples into `out` (its vectors' capacity is reused) and copies the digests.
+  void take_samples(Taken& out);
+
  private:
   struct SideData {
     bool have = false;
@@ -94,6 +108,10 @@ class SessionView final : public transport::ObserverSink {
   std::deque<Echo> slave_echoes_;
   std::int64_t last_master_echo_ns_ = 0;
   std::uint64_t frames_ = 0, rejected_ = 0;
+  // Kept for take_samples(): a deque each, bounded by keep_cap_.
+  std::array<std::deque<transport::StateSample>, 2> kept_;
+  std::size_t keep_cap_ = 0;
+  std::uint64_t kept_dropped_ = 0;
 };
 
 /// The safety mode a sample's flags say: "plain", "hold", "resuming" or "stopping".
