@@ -10,3 +10,15 @@ add_test(NAME mcap_npm
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_mcap_npm.sh $<TARGET_FILE:teleop-mcap-npm-writer>
           ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(mcap_npm PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# A live teleop-monitor read by npm's Foxglove WebSocket client (label "system": a real pair on
+# loopback and the monitor): run_foxglove_live.sh installs @foxglove/ws-protocol, ws and
+# protobufjs into the build tree (once); foxglove_client.mjs subscribes to every advertised
+# channel and decodes with the advertised schemas; the values are compared with each side's
+# recording. Skipped (77) without npm or its registry.
+add_test(NAME monitor_foxglove
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_foxglove_live.sh ${CMAKE_CURRENT_SOURCE_DIR}
+          ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/monitor_foxglove)
+set_tests_properties(monitor_foxglove PROPERTIES LABELS system TIMEOUT 300 SKIP_RETURN_CODE 77
+  RUN_SERIAL TRUE
+  REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>;$<TARGET_FILE:teleop-monitor>;$<TARGET_FILE:teleop-ws-probe>")

@@ -18,9 +18,10 @@
 //           drives a headless Chromium started with --remote-debugging-port=PORT through the
 //           DevTools protocol: opens URL (if given), waits until EXPR (JavaScript, on the page)
 //           is true, prints the string value of --js, writes a screenshot of the page
-//   compare --frames CSV --recording SLAVE/recording.pb [--tol 0.05]
-//           each frame's q_s against the recording's q_s at the same step; prints a JSON line
-//           with the points compared and the largest difference; exit 1 if any exceeds tol
+//   compare --frames CSV --recording SLAVE/recording.pb [--tol 0.05] [--side slave|master]
+//           each frame's q_s (or the master's q_m, with --side master and that side's recording)
+//           against the recording's at the same step; prints a JSON line with the points compared
+//           and the largest difference; exit 1 if any exceeds tol
 #include <sys/socket.h>
 
 #include <CLI/CLI.hpp>
@@ -408,7 +409,8 @@ int cmd_page(const std::string& port, const std::string& navigate, const std::st
   return 0;
 }
 
-int cmd_compare(const std::string& frames, const std::string& recording, double tol) {
+int cmd_compare(const std::string& frames, const std::string& recording, double tol,
+                teleop::Side side) {
   const teleop::recording::Contents c = teleop::recording::read(recording);
   const double h = c.header.step_s;
   std::map<long long, const teleop::recording::StepRecord*> by_step;
@@ -434,7 +436,7 @@ int cmd_compare(const std::string& frames, const std::string& recording, double 
       ++missing;
       continue;
     }
-    const auto& qs = it->second->of(teleop::Side::kSlave).q;
+    const auto& qs = it->second->of(side).q;
     const std::size_t dof =
         std::min<std::size_t>(static_cast<std::size_t>(c.header.dof), f.size() - 5);
     for (std::size_t j = 0; j < dof; ++j) {
@@ -493,6 +495,9 @@ int main(int argc, char** argv) {
   cmp->add_option("--frames", frames, "CSV from watch")->required();
   cmp->add_option("--recording", recording, "the slave's recording.pb")->required();
   cmp->add_option("--tol", tol, "tolerance [rad]");
+  std::string cmp_side = "slave";
+  cmp->add_option("--side", cmp_side, "whose q the CSV holds (and whose recording it is)")
+      ->check(CLI::IsMember({"slave", "master"}));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -514,5 +519,6 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  return cmd_compare(frames, recording, tol);
+  return cmd_compare(frames, recording, tol,
+                     cmp_side == "master" ? teleop::Side::kMaster : teleop::Side::kSlave);
 }

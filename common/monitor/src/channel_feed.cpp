@@ -76,6 +76,13 @@ std::map<std::string, std::string> ChannelFeed::metadata() const {
   return m;
 }
 
+std::vector<foxglove::Message> ChannelFeed::latched(std::uint32_t channel_id) const {
+  for (std::size_t k = 0; k < 2; ++k) {
+    if (channel_id == kSafetyId[k] && last_safety_[k].payload) return {last_safety_[k]};
+  }
+  return {};
+}
+
 void ChannelFeed::poll(std::vector<foxglove::Message>& out) {
   view_.take_samples(taken_);
   teleop::channels::JointState st;
@@ -114,7 +121,8 @@ void ChannelFeed::poll(std::vector<foxglove::Message>& out) {
         ev.set_previous_mode(last_mode_[k] < 0 ? 0u : static_cast<std::uint32_t>(last_mode_[k]));
         ev.set_reason(last_mode_[k] < 0 ? "first sample the monitor received"
                                         : "the side's flags changed");
-        out.push_back(foxglove::Message{kSafetyId[k], stamp(s), serialized(ev)});
+        last_safety_[k] = foxglove::Message{kSafetyId[k], stamp(s), serialized(ev)};
+        out.push_back(last_safety_[k]);
         last_mode_[k] = mode;
       }
     }

@@ -131,9 +131,14 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
  public:
   static constexpr std::size_t kMaxControl = 64;
 
+  using Latched = std::function<std::vector<foxglove::Message>(std::uint32_t channel_id)>;
+
   FoxgloveSession(tcp::socket&& socket, std::size_t queue,
-                  std::shared_ptr<const std::vector<foxglove::Channel>> channels)
-      : ws_(std::move(socket)), data_(queue), channels_(std::move(channels)) {
+                  std::shared_ptr<const std::vector<foxglove::Channel>> channels, Latched latched)
+      : ws_(std::move(socket)),
+        data_(queue),
+        channels_(std::move(channels)),
+        latched_(std::move(latched)) {
     beast::error_code ec;
     beast::get_lowest_layer(ws_).socket().set_option(net::socket_base::send_buffer_size(65536), ec);
   }
@@ -231,7 +236,23 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
       if (self->ws_.got_text()) {
         const foxglove::ClientRequest r =
             foxglove::parse_client(beast::buffers_to_string(self->rbuf_.data()));
-        for (const std::string& problem : self->subs_.apply(r, *self->channels_)) {
+        const std::size_t before = self->subs_.size();
+        const auto problems = self->subs_.apply(r, *self->channels_);
+        // A new subscription gets its channel's latched message first.
+        if (r.kind == foxglove::ClientRequest::Kind::kSubscribe && self->latched_ &&
+            self->subs_.size() > before) {
+          for (const auto& want : r.subscribe) {
+            const auto ids = self->subs_.on_channel(want.channel_id);
+            if (ids.size() != 1 || ids[0] != want.id) continue;
+            for (const foxglove::Message& m : self->latched_(want.channel_id)) {
+              if (!m.payload) continue;
+              self->data_.push(std::make_shared<const std::string>(
+                  foxglove::message_data(want.id, m.log_time_ns, *m.payload)));
+            }
+          }
+          if (!self->writing_) self->write_next();
+        }
+        for (const std::string& problem : problems) {
           self->push_text(foxglove::status(
               r.kind == foxglove::ClientRequest::Kind::kUnsupported ? 1 : 2, problem));
         }
@@ -245,6 +266,7 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
   std::deque<Frame> control_;
   FrameQueue data_;
   std::shared_ptr<const std::vector<foxglove::Channel>> channels_;
+  Latched latched_;
   foxglove::Subscriptions subs_;
   Frame in_flight_;
   beast::flat_buffer rbuf_;
@@ -384,10 +406,9 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
           return;
         }
         stream.expires_never();
-        const std::size_t queue =
-            server->opt.client_queue * std::max<std::size_t>(1, server->fox_channels->size());
-        auto fc =
-            std::make_shared<FoxgloveSession>(stream.release_socket(), queue, server->fox_channels);
+        auto fc = std::make_shared<FoxgloveSession>(
+            stream.release_socket(), server->opt.foxglove_queue, server->fox_channels,
+            [feed = server->feed](std::uint32_t id) { return feed->latched(id); });
         fc->start(req, [srv = server](const std::shared_ptr<FoxgloveSession>& c) {
           srv->fox_clients.push_back(c);
           c->push_text(

@@ -453,6 +453,15 @@ TEST(ChannelFeed, PublishesWhatTheViewReceived) {
   EXPECT_EQ(seqs, (std::vector<std::uint64_t>{100, 101, 102, 103, 104}));
   EXPECT_EQ(tf, 1);
   EXPECT_EQ(safety, 2);  // the first sample's mode, then the hold at 103
+  // The safety channel is latched: a new subscriber gets the hold first.
+  const auto latched = feed.latched(ChannelFeed::kSafetyId[1]);
+  ASSERT_EQ(latched.size(), 1u);
+  teleop::channels::SafetyEvent ev;
+  ASSERT_TRUE(ev.ParseFromString(*latched[0].payload));
+  EXPECT_EQ(ev.mode_name(), "safe_hold");
+  EXPECT_EQ(latched[0].log_time_ns, 103u * 1'000'000);
+  EXPECT_TRUE(feed.latched(ChannelFeed::kSafetyId[0]).empty());  // nothing from the master yet
+  EXPECT_TRUE(feed.latched(ChannelFeed::kStateId[1]).empty());
   // Nothing new: nothing sent (not even the frames again).
   out.clear();
   feed.poll(out);

@@ -4,7 +4,8 @@
 //   /<side>/tf      foxglove.FrameTransforms    the arm's frames from the newest sample's q and
 //                                               the link lengths of the side's digest, once per
 //                                               display tick (none before a digest with them)
-//   /<side>/safety  teleop.channels.SafetyEvent on each change of the safety mode the flags say
+//   /<side>/safety  teleop.channels.SafetyEvent on each change of the safety mode the flags say;
+//                                               latched: a new subscriber gets the last one first
 // Each message's time (its log time, and the frames' stamps) is the step's session time,
 // seq x h, as in the recording; so values at one time are the recording's at that time.
 #pragma once
@@ -28,6 +29,7 @@ class ChannelFeed final : public FoxgloveFeed {
   const std::vector<foxglove::Channel>& channels() const override { return channels_; }
   std::map<std::string, std::string> metadata() const override;
   void poll(std::vector<foxglove::Message>& out) override;
+  std::vector<foxglove::Message> latched(std::uint32_t channel_id) const override;
 
   /// The channel ids of a side's streams.
   static constexpr std::uint32_t kStateId[2] = {1, 4}, kTfId[2] = {2, 5}, kSafetyId[2] = {3, 6};
@@ -38,6 +40,7 @@ class ChannelFeed final : public FoxgloveFeed {
   SessionView::Taken taken_;
   std::array<std::int64_t, 2> last_mode_{-1, -1};  ///< -1: none yet
   std::array<std::uint64_t, 2> last_tf_seq_{~0ull, ~0ull};
+  std::array<foxglove::Message, 2> last_safety_{};  ///< per side, payload null before any
 };
 
 }  // namespace teleop::monitor

@@ -44,6 +44,9 @@ class FoxgloveFeed {
   /// Appends the messages new since the last call (once per display tick); each goes to the
   /// clients subscribed to its channel.
   virtual void poll(std::vector<foxglove::Message>& out) = 0;
+  /// What a new subscription to `channel_id` gets first (a latched channel's last message, so a
+  /// late client knows the current state); none by default.
+  virtual std::vector<foxglove::Message> latched(std::uint32_t /*channel_id*/) const { return {}; }
 };
 
 class Server {
