@@ -45,6 +45,7 @@ const gaps = { master: { missing: 0, by_second: [] }, slave: { missing: 0, by_se
 const lastSeq = { master: null, slave: null };
 const problems = [];
 let tStart = null;
+const tProcess = process.hrtime.bigint();
 
 client.on("open", () => {});
 client.on("error", (e) => problems.push(`client error: ${e && e.message ? e.message : e}`));
@@ -158,6 +159,11 @@ setTimeout(() => {
     log_time_checks: timeChecks,
     state_gaps: gaps,
     tf_vs_state: { frames_compared: tfChecks.compared, max_abs_diff_rad: tfChecks.worst },
+    // This process's own CPU over its run (user + system), e.g. beside the pair on one host.
+    client_cpu_percent_of_one_core: (() => {
+      const u = process.cpuUsage();
+      return (100 * (u.user + u.system) * 1e-6) / (Number(process.hrtime.bigint() - tProcess) * 1e-9);
+    })(),
     problems,
   };
   for (const side of ["master", "slave"]) {

@@ -83,7 +83,7 @@ std::vector<foxglove::Message> ChannelFeed::latched(std::uint32_t channel_id) co
   return {};
 }
 
-void ChannelFeed::poll(std::vector<foxglove::Message>& out) {
+void ChannelFeed::poll(std::vector<foxglove::Message>& out, const std::set<std::uint32_t>& wanted) {
   view_.take_samples(taken_);
   teleop::channels::JointState st;
   for (std::size_t k = 0; k < 2; ++k) {
@@ -91,8 +91,24 @@ void ChannelFeed::poll(std::vector<foxglove::Message>& out) {
     const auto& d = taken_.digest[k];
     const std::uint64_t period_ns = d && d->period_ns > 0 ? d->period_ns : 1'000'000;
     const auto stamp = [&](const transport::StateSample& s) { return s.seq * period_ns; };
+    const bool want_state = wanted.count(kStateId[k]) != 0;
     for (const transport::StateSample& s : taken_.samples[k]) {
       const std::uint32_t dof = std::min<std::uint32_t>(s.dof, transport::kMaxJoints);
+      const std::uint32_t mode = mode_of(s.flags);
+      if (static_cast<std::int64_t>(mode) != last_mode_[k]) {
+        teleop::channels::SafetyEvent ev;
+        ev.set_t(1e-9 * static_cast<double>(stamp(s)));
+        ev.set_side(to_string(side));
+        ev.set_mode(mode);
+        ev.set_mode_name(mode_text(mode));
+        ev.set_previous_mode(last_mode_[k] < 0 ? 0u : static_cast<std::uint32_t>(last_mode_[k]));
+        ev.set_reason(last_mode_[k] < 0 ? "first sample the monitor received"
+                                        : "the side's flags changed");
+        last_safety_[k] = foxglove::Message{kSafetyId[k], stamp(s), serialized(ev)};
+        if (wanted.count(kSafetyId[k])) out.push_back(last_safety_[k]);
+        last_mode_[k] = mode;
+      }
+      if (!want_state) continue;
       st.Clear();
       st.set_side(to_string(side));
       st.set_seq(s.seq);
@@ -111,23 +127,9 @@ void ChannelFeed::poll(std::vector<foxglove::Message>& out) {
       st.set_in_dropped(s.in_dropped);
       st.set_in_accepted(s.in_accepted);
       out.push_back(foxglove::Message{kStateId[k], stamp(s), serialized(st)});
-      const std::uint32_t mode = mode_of(s.flags);
-      if (static_cast<std::int64_t>(mode) != last_mode_[k]) {
-        teleop::channels::SafetyEvent ev;
-        ev.set_t(1e-9 * static_cast<double>(stamp(s)));
-        ev.set_side(to_string(side));
-        ev.set_mode(mode);
-        ev.set_mode_name(mode_text(mode));
-        ev.set_previous_mode(last_mode_[k] < 0 ? 0u : static_cast<std::uint32_t>(last_mode_[k]));
-        ev.set_reason(last_mode_[k] < 0 ? "first sample the monitor received"
-                                        : "the side's flags changed");
-        last_safety_[k] = foxglove::Message{kSafetyId[k], stamp(s), serialized(ev)};
-        out.push_back(last_safety_[k]);
-        last_mode_[k] = mode;
-      }
     }
     // The frames of the newest sample, once per tick, when the digest gives the links.
-    if (taken_.samples[k].empty() || !d) continue;
+    if (taken_.samples[k].empty() || !d || !wanted.count(kTfId[k])) continue;
     const transport::StateSample& s = taken_.samples[k].back();
     if (s.dof < 1 || s.dof > transport::kMaxJoints || d->dof != s.dof || d->link_length_m[0] <= 0 ||
         s.seq == last_tf_seq_[k]) {

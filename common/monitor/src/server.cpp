@@ -198,6 +198,12 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
   bool is_open() const noexcept { return open_; }
   std::uint64_t dropped() const noexcept { return data_.dropped(); }
   std::uint64_t sent() const noexcept { return sent_; }
+  /// Adds the channels this client subscribes to.
+  void add_channels(std::set<std::uint32_t>& to) const {
+    for (const foxglove::Channel& c : *channels_) {
+      if (!subs_.on_channel(c.id).empty()) to.insert(c.id);
+    }
+  }
 
  private:
   void write_next() {
@@ -303,6 +309,7 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   std::vector<std::weak_ptr<FoxgloveSession>> fox_clients;
   std::uint64_t fox_dropped_gone = 0;  // messages dropped for Foxglove clients that have left
   std::vector<foxglove::Message> fox_messages;  // this tick's
+  std::set<std::uint32_t> fox_wanted;           // the channels subscribed to, this tick
   Frame latest;
   // The last backfill_s of frames, oldest first from `ring_next` once full: a fixed ring, so the
   // monitor holds at most rate x backfill_s frames however long it runs.
@@ -525,7 +532,9 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
     if (feed) {
       // Polled with no client too, so that a client's first messages are new ones.
       fox_messages.clear();
-      feed->poll(fox_messages);
+      fox_wanted.clear();
+      for (auto& c : fox_live) c->add_channels(fox_wanted);
+      feed->poll(fox_messages, fox_wanted);
       for (auto& c : fox_live) {
         for (const foxglove::Message& m : fox_messages) c->push(m);
       }

@@ -14,6 +14,7 @@
 #include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <cstring>
+#include <set>
 #include <string>
 #include <thread>
 
@@ -181,7 +182,7 @@ class TestFeed : public teleop::monitor::FoxgloveFeed {
   }
   const std::vector<fox::Channel>& channels() const override { return chans_; }
   std::map<std::string, std::string> metadata() const override { return {{"k", "v"}}; }
-  void poll(std::vector<fox::Message>& out) override {
+  void poll(std::vector<fox::Message>& out, const std::set<std::uint32_t>&) override {
     ++n_;
     for (std::uint32_t c = 1; c <= 2; ++c) {
       std::string p = std::string(c == 1 ? "A" : "B") + std::to_string(n_);
@@ -418,7 +419,8 @@ TEST(ChannelFeed, PublishesWhatTheViewReceived) {
     view.on_state(teleop::Side::kSlave, s, w);
   }
   std::vector<fox::Message> out;
-  feed.poll(out);
+  const std::set<std::uint32_t> all{1, 2, 3, 4, 5, 6};
+  feed.poll(out, all);
   std::vector<std::uint64_t> seqs;
   int tf = 0, safety = 0;
   for (const fox::Message& m : out) {
@@ -464,8 +466,26 @@ TEST(ChannelFeed, PublishesWhatTheViewReceived) {
   EXPECT_TRUE(feed.latched(ChannelFeed::kStateId[1]).empty());
   // Nothing new: nothing sent (not even the frames again).
   out.clear();
-  feed.poll(out);
+  feed.poll(out, all);
   EXPECT_TRUE(out.empty());
+  // Channels nobody subscribes to are not made; the safety mode is still followed (latched).
+  for (std::uint64_t k = 105; k < 108; ++k) {
+    teleop::transport::StateSample s;
+    s.seq = k;
+    s.dof = 2;
+    s.t_send_ns = 1'700'000'000'000'000'000 + static_cast<std::int64_t>(k) * 1'000'000;
+    s.t_recv_ns = s.t_send_ns + 300'000'000;
+    s.t_recv_mono_ns = 5'000'000'000 + static_cast<std::int64_t>(k) * 1'000'000;
+    view.on_state(teleop::Side::kSlave, s, w);  // flags 0: back to normal
+  }
+  feed.poll(out, {ChannelFeed::kTfId[1]});
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].channel_id, ChannelFeed::kTfId[1]);
+  const auto now = feed.latched(ChannelFeed::kSafetyId[1]);
+  ASSERT_EQ(now.size(), 1u);
+  ASSERT_TRUE(ev.ParseFromString(*now[0].payload));
+  EXPECT_EQ(ev.mode_name(), "normal");
+  EXPECT_EQ(ev.previous_mode(), 1u);
 }
 
 }  // namespace

@@ -28,7 +28,8 @@ class ChannelFeed final : public FoxgloveFeed {
 
   const std::vector<foxglove::Channel>& channels() const override { return channels_; }
   std::map<std::string, std::string> metadata() const override;
-  void poll(std::vector<foxglove::Message>& out) override;
+  /// Messages of the channels in `wanted` only; the safety mode is followed always (latched).
+  void poll(std::vector<foxglove::Message>& out, const std::set<std::uint32_t>& wanted) override;
   std::vector<foxglove::Message> latched(std::uint32_t channel_id) const override;
 
   /// The channel ids of a side's streams.

@@ -10,6 +10,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -41,9 +42,10 @@ class FoxgloveFeed {
   virtual const std::vector<foxglove::Channel>& channels() const = 0;
   /// serverInfo's metadata for a client connecting now.
   virtual std::map<std::string, std::string> metadata() const { return {}; }
-  /// Appends the messages new since the last call (once per display tick); each goes to the
+  /// Appends the messages new since the last call (once per display tick) of the channels in
+  /// `wanted` (those some client subscribes to: the others need not be made); each goes to the
   /// clients subscribed to its channel.
-  virtual void poll(std::vector<foxglove::Message>& out) = 0;
+  virtual void poll(std::vector<foxglove::Message>& out, const std::set<std::uint32_t>& wanted) = 0;
   /// What a new subscription to `channel_id` gets first (a latched channel's last message, so a
   /// late client knows the current state); none by default.
   virtual std::vector<foxglove::Message> latched(std::uint32_t /*channel_id*/) const { return {}; }
