@@ -10,12 +10,15 @@ add_test(NAME mcap_npm
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_mcap_npm.sh $<TARGET_FILE:teleop-mcap-npm-writer>
           ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(mcap_npm PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77)
-# Real recordings (teleop-sim's, cut short, and the system tests' networked and SIGKILLed sides
-# when present) read by npm's @mcap/core and protobufjs and compared with trajectory.csv.
+# Every kind of recording the project writes (teleop-sim's Case 1 and 3-DOF, a copy cut inside a
+# chunk, a networked pair's complete master and its SIGKILLed slave) read by npm's @mcap/core and
+# protobufjs and compared with trajectory.csv (label "system": a real pair on loopback).
 add_test(NAME recording_npm
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_recording_npm.sh $<TARGET_FILE:teleop-sim>
           ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
-set_tests_properties(recording_npm PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77)
+set_tests_properties(recording_npm PROPERTIES LABELS system TIMEOUT 300 SKIP_RETURN_CODE 77
+  RUN_SERIAL TRUE
+  REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>;$<TARGET_FILE:teleop-report>")
 
 # A live teleop-monitor read by npm's Foxglove WebSocket client (label "system": a real pair on
 # loopback and the monitor): run_foxglove_live.sh installs @foxglove/ws-protocol, ws and

@@ -194,7 +194,8 @@ if (csvPath) {
   console.log(`trajectory.csv (${rows.size} rows): ${compared} step/state messages at its rows, ` +
     `${values} values compared; max |mcap - csv| ${maxAbs.toExponential(2)}, max relative ` +
     `${maxRel.toExponential(2)}${worst ? ` (${worst})` : ""}`);
-  check(compared >= rows.size, `only ${compared} messages matched ${rows.size} rows`);
+  // A cut file (or one side's, against a merged CSV) covers fewer rows; a whole one all of them.
+  check(cut ? compared > 0 : compared >= rows.size, `only ${compared} messages matched ${rows.size} rows`);
   check(maxRel <= 1e-8, `values differ from trajectory.csv by up to ${maxRel} (relative)`);
   Object.assign(agreement, { rows: rows.size, messages: compared, values, max_abs: maxAbs,
     max_rel: maxRel });
