@@ -25,32 +25,7 @@ client_s=${CLIENT_SECONDS:-8}
 packages=(@foxglove/ws-protocol@0.8.0 ws@8.23.4 protobufjs@8.8.1)
 prefix=$build/npm-foxglove
 
-for tool in node npm; do
-  if ! command -v $tool >/dev/null 2>&1; then
-    echo "$me: skipped: $tool is not installed (deploy/bootstrap.sh --for test)"
-    exit 77
-  fi
-done
-mkdir -p "$prefix"
-stamp="$prefix/installed-$(echo "${packages[*]}" | tr ' /@' '+__')"
-exec 9>"$prefix/.lock"
-flock 9  # one install at a time
-if [ ! -f "$stamp" ]; then
-  echo "$me: npm install ${packages[*]} into $prefix"
-  if ! npm install --prefer-offline --no-save --no-audit --no-fund --prefix "$prefix" "${packages[@]}" \
-      >"$prefix/install.log" 2>&1; then
-    tail -5 "$prefix/install.log"
-    if ! timeout 30 npm ping >/dev/null 2>&1; then
-      echo "$me: skipped: npm cannot reach its registry ($(npm config get registry))"
-      exit 77
-    fi
-    echo "$me: npm install failed although the registry answers (see $prefix/install.log)"
-    exit 1
-  fi
-  rm -f "$prefix"/installed-*
-  touch "$stamp"
-fi
-flock -u 9
+source "$src/npm_tools.sh"
 
 probe=$build/tests/system/teleop-ws-probe
 monitor_bin=$build/common/tools/teleop-monitor

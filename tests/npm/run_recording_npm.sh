@@ -12,6 +12,7 @@ sim=$1 src=$2 build=$3
 root=$(cd "$src/../.." && pwd)
 out=$build/test-out/recording-npm
 
+me=recording_npm
 source "$(dirname "$0")/npm_tools.sh"
 
 rm -rf "$out"
