@@ -52,6 +52,14 @@ Writer::~Writer() {
 
 void Writer::fail(const std::string& what) const { throw std::runtime_error(path_ + ": " + what); }
 
+void Writer::io_fail(const std::string& what) {
+  // Closed at once: nothing more goes into the file, which stays a clean truncated MCAP (read
+  // back up to its last complete chunk), never a chunk written twice or a footer over a gap.
+  if (file_) std::fclose(file_);
+  file_ = nullptr;
+  fail(what);
+}
+
 void Writer::require_open(const char* what) const {
   if (!file_) throw std::logic_error(std::string("mcap::Writer::") + what + " on a closed writer");
 }
@@ -84,9 +92,9 @@ void Writer::open(const std::string& path, std::string_view profile, std::string
     put_string(scratch_, profile);
     put_string(scratch_, library);
     emit(scratch_.data(), scratch_.size());
-    if (std::fflush(file_) != 0) fail(std::string("cannot write: ") + std::strerror(errno));
+    if (std::fflush(file_) != 0) io_fail(std::string("cannot write: ") + std::strerror(errno));
   } catch (...) {  // not open then: the destructor has nothing to finish
-    std::fclose(file_);
+    if (file_) std::fclose(file_);  // io_fail closed it already
     file_ = nullptr;
     throw;
   }
@@ -177,7 +185,7 @@ void Writer::write(std::uint16_t channel_id, std::uint32_t sequence, std::uint64
 void Writer::emit(const void* data, std::size_t n) {
   if (n == 0) return;
   if (std::fwrite(data, 1, n, file_) != n)
-    fail("cannot write at byte " + std::to_string(offset_) + ": " + std::strerror(errno));
+    io_fail("cannot write at byte " + std::to_string(offset_) + ": " + std::strerror(errno));
   data_crc_ = crc32(data_crc_, data, n);
   offset_ += n;
 }
@@ -231,7 +239,7 @@ void Writer::close_chunk() {
   put_u64(chunk_indexes_, records);  // uncompressed_size
   emit(scratch_.data(), scratch_.size());
   if (std::fflush(file_) != 0)
-    fail("cannot write at byte " + std::to_string(offset_) + ": " + std::strerror(errno));
+    io_fail("cannot write at byte " + std::to_string(offset_) + ": " + std::strerror(errno));
 
   chunk_.clear();
   chunk_channels_.clear();
@@ -243,7 +251,7 @@ void Writer::flush() {
   require_open("flush");
   close_chunk();
   if (std::fflush(file_) != 0)
-    fail("cannot write at byte " + std::to_string(offset_) + ": " + std::strerror(errno));
+    io_fail("cannot write at byte " + std::to_string(offset_) + ": " + std::strerror(errno));
 }
 
 void Writer::close() {
@@ -316,9 +324,9 @@ void Writer::close() {
     put_u32(s, crc32(0, s.data(), s.size()));  // the summary up to this field
     s.append(kMagic, sizeof kMagic);
     emit(s.data(), s.size());
-    if (std::fflush(file_) != 0) fail(std::string("cannot write: ") + std::strerror(errno));
+    if (std::fflush(file_) != 0) io_fail(std::string("cannot write: ") + std::strerror(errno));
   } catch (...) {
-    std::fclose(file_);
+    if (file_) std::fclose(file_);
     file_ = nullptr;
     throw;
   }

@@ -22,7 +22,7 @@ RunOutputs::RunOutputs(const std::string& dir, const recording::HeaderInfo& h, F
 }
 
 void RunOutputs::add(const recording::StepRecord& step) {
-  if (writer_) writer_->write(step);
+  on_recording([&](recording::Writer& w) { w.write(step); });
   if (csv_) csv_->add(step);
   metrics_.add(step);
   if (wave_csv_) {  // as trajectory.csv writes its numbers
@@ -38,11 +38,11 @@ void RunOutputs::add(const recording::StepRecord& step) {
 }
 
 void RunOutputs::flush() {
-  if (writer_) writer_->flush();
+  on_recording([](recording::Writer& w) { w.flush(); });
 }
 
 Metrics RunOutputs::finish(const std::optional<NetworkMetrics>& network) {
-  if (writer_) writer_->close();
+  on_recording([](recording::Writer& w) { w.close(); });
   if (csv_) csv_->close();
   if (wave_csv_ && std::fclose(wave_csv_.release()) != 0)
     throw std::runtime_error(wave_energy_path() + ": write failed");

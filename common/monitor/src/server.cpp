@@ -127,6 +127,14 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 // messages of the channels it subscribes to. Two queues: the protocol's text messages (never
 // dropped; a client that makes more than kMaxControl of them wait is closed) before the data
 // messages (bounded: the oldest dropped and counted).
+// The subscription id of a Message Data frame (opcode, then the u32 id, little endian).
+std::uint32_t subscription_of(const std::string& frame) {
+  if (frame.size() < 5) return 0;
+  std::uint32_t id = 0;
+  for (int i = 4; i >= 1; --i) id = (id << 8) | static_cast<unsigned char>(frame[i]);
+  return id;
+}
+
 class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
  public:
   static constexpr std::size_t kMaxControl = 64;
@@ -212,10 +220,12 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
     if (!control_.empty()) {
       f = std::move(control_.front());
       control_.pop_front();
-    } else if ((f = data_.pop())) {
-      binary = true;
     } else {
-      return;
+      // Message Data frames queued for a subscription the client has since dropped are not sent
+      // (the spec: no messages after an unsubscribe). Bytes 1-4: the subscription id, LE.
+      while ((f = data_.pop()) && !subs_.has(subscription_of(*f))) f.reset();
+      if (!f) return;
+      binary = true;
     }
     writing_ = true;
     in_flight_ = std::move(f);

@@ -190,6 +190,8 @@ std::string side_json(const SideReport& r) {
                             .uinteger("dds_deadline_missed", c.deadline_missed)
                             .uinteger("dds_liveliness_lost", c.liveliness_lost))
       .raw("fault", fault_json(r))
+      .raw("recording_error",
+           r.recording_error.empty() ? "null" : Object().str("what", r.recording_error).text())
       .raw("peer_gone", peer_gone_json(r))
       .raw("stopped", stopped_json(o))
       .uinteger("foreign_sessions", c.foreign_sessions)

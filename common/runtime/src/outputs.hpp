@@ -38,6 +38,7 @@ struct SideReport {
   PacketCounts packets;
   control::SafetyParams safety;
   std::string watchdog_age_source;  ///< config::watchdog_age_source()
+  std::string recording_error;      ///< metrics::RunOutputs::recording_error(); empty: none
   control::SafetyCounters safety_counters;
   double step_s = 0.001;
   transport::EndpointCounters endpoint;

@@ -131,6 +131,7 @@ std::string last_line(const SideReport& r, const metrics::Metrics& m, std::int64
   }
   // The supervisor refused the torque or this side's state: the run's summary says so last.
   if (const std::string f = fault_text(r); !f.empty()) line += "; " + f;
+  if (!r.recording_error.empty()) line += "; the recording is incomplete: " + r.recording_error;
   return line;
 }
 
@@ -291,7 +292,8 @@ int run_side_process(const SideOptions& o) {
   // Outputs beside the recording.
   const PacketCounts packets = write_packets_in(o.out_dir, st.series, h);
   const metrics::Metrics m = st.outputs.finish();
-  const SideReport report = side_report(o, ep, plan, tick, st, packets);
+  SideReport report = side_report(o, ep, plan, tick, st, packets);
+  report.recording_error = st.outputs.recording_error();
   std::ofstream((fs::path(o.out_dir) / "side.json").string()) << side_json(report);
   // Printed with --quiet too: it is a warning, not the status line. Before the last line, which
   // says how the run ended and is what a reader (and the tests) take as the run's summary.

@@ -1,6 +1,7 @@
 // The offline closed loop: both plants, both controllers, the channel in memory, the outputs.
 #include "teleop/sim/sim.hpp"
 
+#include <stdexcept>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -131,6 +132,8 @@ SimResult run_closed_loop(const config::Scenario& sc, const SimOptions& opt) {
   }
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   result.metrics = out.finish();
+  if (!out.recording_error().empty())  // the run's figures are written; its recording is not whole
+    throw std::runtime_error("the recording is incomplete: " + out.recording_error());
   result.fault = fault_text(master, slave, h);
   fwd.save_trace(fs::path(opt.out_dir) / "packets_forward.csv");
   bwd.save_trace(fs::path(opt.out_dir) / "packets_backward.csv");

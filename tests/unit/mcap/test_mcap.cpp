@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <zlib.h>
@@ -421,6 +422,51 @@ TEST(Mcap, Errors) {
   EXPECT_THROW(Reader::read(d + "/missing.mcap"), std::runtime_error);
   spit(d + "/junk.mcap", "not an mcap file at all");
   EXPECT_THROW(Reader::read(d + "/junk.mcap"), std::runtime_error);
+}
+
+// A write that fails mid-run (here: the file-size limit, EFBIG, as a full disk gives ENOSPC):
+// the writer throws once, closes the file where it stood and is closed from then on; the file
+// reads back up to its last complete chunk, never a chunk written twice or a footer over a gap.
+TEST(Mcap, AWriteErrorMidRunLeavesACleanTruncatedFile) {
+  const std::string path = dir("write_error") + "/w.mcap";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {  // the child: a 20 kB file-size limit, SIGXFSZ ignored (the write fails instead)
+    signal(SIGXFSZ, SIG_IGN);
+    const rlimit lim{20000, 20000};
+    setrlimit(RLIMIT_FSIZE, &lim);
+    int code = 1;
+    try {
+      Writer w;
+      w.open(path, "", "");
+      const std::uint16_t c = w.add_channel(0, "/x", "raw");
+      std::uint32_t k = 0;
+      try {
+        for (; k < 100000; ++k) w.write(c, k, 1000000ULL * k, 1000000ULL * k, std::string(100, 'a'));
+      } catch (const std::runtime_error&) {
+        code = w.is_open() ? 2 : 0;  // closed after the error
+      }
+      w.close();  // a no-op now, not a second footer
+      try {
+        w.write(c, k, 0, 0, "x");
+        code = 3;
+      } catch (const std::logic_error&) {
+      }
+    } catch (...) {
+      code = 4;
+    }
+    _exit(code);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0) << "1: no error; 2: still open; 3: wrote after it; 4: threw";
+  Contents c;
+  ASSERT_NO_THROW(c = Reader::read(path));
+  EXPECT_TRUE(c.truncated) << c.status;
+  EXPECT_FALSE(c.complete);
+  EXPECT_GT(c.messages.size(), 50u) << c.status;
+  for (std::size_t i = 0; i < c.messages.size(); ++i) ASSERT_EQ(c.messages[i].sequence, i);
 }
 
 }  // namespace

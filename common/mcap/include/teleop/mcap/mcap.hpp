@@ -133,6 +133,8 @@ class Writer {
   void close_chunk();
   void require_open(const char* what) const;
   [[noreturn]] void fail(const std::string& what) const;
+  // A write to the file failed: closes it (the writer is closed from then on) and throws.
+  [[noreturn]] void io_fail(const std::string& what);
 
   std::string path_;
   std::FILE* file_ = nullptr;

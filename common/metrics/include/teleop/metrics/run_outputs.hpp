@@ -39,6 +39,11 @@ class RunOutputs {
   /// Closes the files, writes metrics.json (with the networked run's figures when given) and
   /// returns the figures.
   Metrics finish(const std::optional<NetworkMetrics>& network = std::nullopt);
+  /// Why the recording stopped being written, empty while it is written. A recording that cannot
+  /// be written (a full disk, an I/O error) is given up at the first error, its file closed where
+  /// it stood (it reads back up to its last complete chunk), and the run goes on: its metrics, its
+  /// CSV and, on a side, the control loop. The caller says so (side.json, teleop-sim's exit).
+  const std::string& recording_error() const { return recording_error_; }
 
   std::string recording_path() const { return path(recording::kFileName); }
   std::string trajectory_path() const { return path("trajectory.csv"); }
@@ -47,9 +52,21 @@ class RunOutputs {
 
  private:
   std::string path(const char* name) const { return (std::filesystem::path(dir_) / name).string(); }
+  // Runs `f` on the recording's writer, if there is one still; its first error gives it up.
+  template <class F>
+  void on_recording(F&& f) {
+    if (!writer_) return;
+    try {
+      f(*writer_);
+    } catch (const std::exception& e) {
+      recording_error_ = e.what();
+      writer_.reset();
+    }
+  }
 
   std::string dir_;
   std::unique_ptr<recording::Writer> writer_;
+  std::string recording_error_;
   std::unique_ptr<TrajectoryCsv> csv_;
   struct CloseFile {
     void operator()(std::FILE* f) const { std::fclose(f); }

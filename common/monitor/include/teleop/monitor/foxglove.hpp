@@ -80,6 +80,8 @@ class Subscriptions {
   /// not keep to it: each gets its copy).
   std::vector<std::uint32_t> on_channel(std::uint32_t channel_id) const;
   std::size_t size() const noexcept { return by_id_.size(); }
+  /// True while subscription `id` exists (a frame queued for it before an unsubscribe is not sent).
+  bool has(std::uint32_t id) const noexcept { return by_id_.count(id) != 0; }
 
  private:
   std::map<std::uint32_t, std::uint32_t> by_id_;
