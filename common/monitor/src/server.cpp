@@ -38,22 +38,31 @@ const std::string& page_html() {
 
 namespace {
 
+// A server-side WebSocket as both kinds of session use it: a small kernel send buffer (Linux
+// doubles it), so a client that stops reading reaches its queue, and its drops, soon and holds
+// little memory; the suggested server timeouts with a 2 s handshake; at most `read_max` bytes
+// taken from a client in one message.
+template <class Stream>
+void prepare_server_stream(Stream& ws, int send_buffer, std::size_t read_max) {
+  beast::error_code ec;
+  beast::get_lowest_layer(ws).socket().set_option(net::socket_base::send_buffer_size(send_buffer),
+                                                  ec);
+  websocket::stream_base::timeout t =
+      websocket::stream_base::timeout::suggested(beast::role_type::server);
+  t.handshake_timeout = std::chrono::seconds(2);
+  ws.set_option(t);
+  ws.read_message_max(read_max);
+}
+
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
   WsSession(tcp::socket&& socket, std::size_t queue) : ws_(std::move(socket)), queue_(queue) {
-    // A small kernel send buffer (Linux doubles it: about a second of frames), so a client that
-    // stops reading reaches its queue, and its drops, soon, and holds little memory.
-    beast::error_code ec;
-    beast::get_lowest_layer(ws_).socket().set_option(net::socket_base::send_buffer_size(32768), ec);
+    // 32 kB: about a second of frames; clients have nothing to say (whatever they send is ignored)
+    prepare_server_stream(ws_, 32768, 4096);
   }
 
   template <class Request, class OnOpen>
   void start(const Request& req, OnOpen on_open) {
-    websocket::stream_base::timeout t =
-        websocket::stream_base::timeout::suggested(beast::role_type::server);
-    t.handshake_timeout = std::chrono::seconds(2);
-    ws_.set_option(t);
-    ws_.read_message_max(4096);  // clients have nothing to say; whatever they send is ignored
     ws_.async_accept(req, [self = shared_from_this(), on_open](beast::error_code ec) {
       if (ec) return;
       self->open_ = true;
@@ -147,21 +156,15 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
         data_(queue),
         channels_(std::move(channels)),
         latched_(std::move(latched)) {
-    beast::error_code ec;
-    beast::get_lowest_layer(ws_).socket().set_option(net::socket_base::send_buffer_size(65536), ec);
+    prepare_server_stream(ws_, 65536, 65536);  // subscribe requests; nothing else is taken
   }
 
   template <class Request, class OnOpen>
   void start(const Request& req, OnOpen on_open) {
-    websocket::stream_base::timeout t =
-        websocket::stream_base::timeout::suggested(beast::role_type::server);
-    t.handshake_timeout = std::chrono::seconds(2);
-    ws_.set_option(t);
     ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& res) {
       res.set(http::field::sec_websocket_protocol, foxglove::kSubprotocol);
       res.set(http::field::server, "teleop-monitor");
     }));
-    ws_.read_message_max(65536);  // subscribe requests; nothing else is taken from a client
     ws_.async_accept(req, [self = shared_from_this(), on_open](beast::error_code ec) {
       if (ec) return;
       self->open_ = true;
