@@ -30,7 +30,11 @@ const char* to_string(PeerGone g) noexcept {
 }
 
 static_assert(teleop::kFlagShuttingDown == kFlagShuttingDown &&
-                  teleop::kFlagSafeHold == kFlagSafeHold && teleop::kFlagResuming == kFlagResuming,
+                  teleop::kFlagSafeHold == kFlagSafeHold && teleop::kFlagResuming == kFlagResuming &&
+                  teleop::kFlagEmergencyStop == kFlagEmergencyStop &&
+                  teleop::kFlagEngaged == kFlagEngaged &&
+                  teleop::kFlagInputStale == kFlagInputStale &&
+                  teleop::kInputEngaged == kInputEngaged && teleop::kInputStop == kInputStop,
               "sample.hpp's flags are the IDL's");
 
 std::uint64_t EndpointCounters::rejected_total() const noexcept {
@@ -178,7 +182,9 @@ void Endpoint::publish(StateSample& s) {
     js.tau()[k] = s.tau[k];
     js.wave()[k] = s.wave[k];
     js.energy()[k] = s.energy[k];
+    js.tau_ext()[k] = s.tau_ext[k];
   }
+  js.op_echo_t_send_ns(s.op_echo_t_send_ns);
   // For observers: how the incoming direction fared (lost on the link vs accepted here).
   s.in_dropped = impl_->shim->stats().dropped;
   s.in_accepted = impl_->accepted.load(std::memory_order_relaxed);

@@ -42,7 +42,8 @@ dds::DomainParticipant* create_participant(int domain, const dds::DomainParticip
       require(dds::DomainParticipantFactory::get_instance()->create_participant(domain, qos),
               "create_participant");
   for (dds::TypeSupport type : {dds::TypeSupport(new teleop::JointStatePubSubType()),
-                                dds::TypeSupport(new teleop::SessionInfoPubSubType())}) {
+                                dds::TypeSupport(new teleop::SessionInfoPubSubType()),
+                                dds::TypeSupport(new teleop::OperatorInputPubSubType())}) {
     if (type.register_type(p) != ReturnCode_t::RETCODE_OK) {
       dds::DomainParticipantFactory::get_instance()->delete_participant(p);
       throw std::runtime_error("DDS: register_type failed");
@@ -122,9 +123,11 @@ StateSample from_idl(const teleop::JointState& js) {
     s.tau[k] = js.tau()[k];
     s.wave[k] = js.wave()[k];
     s.energy[k] = js.energy()[k];
+    s.tau_ext[k] = js.tau_ext()[k];
   }
   s.in_dropped = js.in_dropped();
   s.in_accepted = js.in_accepted();
+  s.op_echo_t_send_ns = js.op_echo_t_send_ns();
   return s;
 }
 

@@ -43,7 +43,7 @@ T* require(T* p, const char* what) {
   return p;
 }
 
-/// Creates the participant on `domain` and registers both IDL types (JointState, SessionInfo);
+/// Creates the participant on `domain` and registers the IDL types (JointState, SessionInfo, OperatorInput);
 /// throws std::runtime_error naming the step that failed.
 eprosima::fastdds::dds::DomainParticipant* create_participant(
     int domain, const eprosima::fastdds::dds::DomainParticipantQos& qos);

@@ -51,7 +51,8 @@ Reject check_values(const StateSample& s, const SampleLimits& lim) noexcept {
                   within(s.ddq, s.dof, lim.max_abs_ddq_rad_s2, finite) &&
                   within(s.tau, s.dof, lim.max_abs_tau_nm, finite) &&
                   within(s.wave, s.dof, lim.max_abs_wave, finite) &&
-                  within(s.energy, s.dof, lim.max_abs_energy_j, finite);
+                  within(s.energy, s.dof, lim.max_abs_energy_j, finite) &&
+                  within(s.tau_ext, s.dof, lim.max_abs_tau_ext_nm, finite);
   if (!finite) return Reject::kNotFinite;
   return ok ? Reject::kNone : Reject::kMagnitude;
 }

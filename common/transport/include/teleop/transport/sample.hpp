@@ -21,6 +21,10 @@ struct StateSample {
   /// For observers, about the sender's incoming direction since it started (Endpoint::publish
   /// fills them): samples its link dropped (never arrived), samples its reader accepted.
   std::uint64_t in_dropped = 0, in_accepted = 0;
+  /// The external torque that acted: the operator's F_h on the master, F_e on the slave [N m].
+  std::array<double, kMaxJoints> tau_ext{};
+  /// Master: t_send_ns of the operator input in use (0: none), for the input-to-motion latency.
+  std::int64_t op_echo_t_send_ns = 0;
   // Receiver-side stamps (not on the wire):
   std::int64_t t_recv_ns = 0;       ///< receiver's CLOCK_REALTIME at take()
   std::int64_t t_recv_mono_ns = 0;  ///< receiver's CLOCK_MONOTONIC at take() (the watchdog's)
@@ -36,6 +40,26 @@ inline constexpr std::uint32_t kFlagSafeHold = 1;
 inline constexpr std::uint32_t kFlagShuttingDown = 2;
 /// The sender is leaving a safe hold (its supervisor's resume phase).
 inline constexpr std::uint32_t kFlagResuming = 4;
+/// Master: the operator's emergency stop is latched; a slave holds while its input carries it.
+inline constexpr std::uint32_t kFlagEmergencyStop = 8;
+/// Master: the operator's coupling acts (engaged, input fresh, not stopped).
+inline constexpr std::uint32_t kFlagEngaged = 16;
+/// Master: a console is configured and its input is stale (none for stale_after_s).
+inline constexpr std::uint32_t kFlagInputStale = 32;
+
+/// The operator's input from a console (topic teleop_operator), as plain data.
+struct OperatorSample {
+  std::uint64_t seq = 0;
+  std::int64_t t_send_ns = 0;  ///< console's CLOCK_REALTIME
+  std::uint32_t flags = 0;     ///< kInputEngaged | kInputStop
+  std::uint32_t dof = 0;
+  std::array<double, kMaxJoints> q_ref{};  ///< joint reference [rad]
+  // Receiver-side stamps (not on the wire):
+  std::int64_t t_recv_ns = 0;
+  std::int64_t t_recv_mono_ns = 0;
+};
+inline constexpr std::uint32_t kInputEngaged = 1;
+inline constexpr std::uint32_t kInputStop = 2;
 
 /// Why a received sample was rejected. The first two are decided by who wrote it, before any
 /// check that keeps state; the rest by check_sample().
@@ -62,6 +86,7 @@ struct SampleLimits {
   double max_abs_tau_nm = 1e6;
   double max_abs_wave = 1e6;
   double max_abs_energy_j = 1e12;
+  double max_abs_tau_ext_nm = 1e6;
   std::int64_t max_future_ns = 10'000'000'000;  ///< t_send more than this ahead of t_recv
   std::int64_t max_age_ns = 60'000'000'000;     ///< or older than this (after clock offset)
 };
