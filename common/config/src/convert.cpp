@@ -314,6 +314,20 @@ OperatorConfig to_operator(const pb::Operator& op, int dof, Problems& pr) {
     require_size(pr, path + ".reference_rad", w.reference_rad_size(), dof, false);
     out.impedance.push_back(iw);
   }
+  if (op.has_console()) {
+    const pb::Console& c = op.console();
+    ConsoleConfig& cc = out.console;
+    cc.enabled = true;
+    cc.stiffness_nm_rad = c.stiffness_nm_rad();
+    cc.damping_nms_rad = c.damping_nms_rad();
+    cc.stale_after_s = c.stale_after_s();
+    cc.ramp_s = c.ramp_s();
+    pr.require_open("operator.console.stiffness_nm_rad", cc.stiffness_nm_rad, 0.0, 1e4);
+    if (!(cc.damping_nms_rad >= 0.0 && cc.damping_nms_rad < 1e3))
+      pr.add("operator.console.damping_nms_rad", cc.damping_nms_rad, "must be in [0, 1000)");
+    pr.require_open("operator.console.stale_after_s", cc.stale_after_s, 0.0, 10.0);
+    pr.require_open("operator.console.ramp_s", cc.ramp_s, 0.0, 1.0);
+  }
   return out;
 }
 

@@ -23,6 +23,8 @@ void SideTick<N>::configure(const config::Scenario& sc, Side side) {
   remote_.dof = N;
   out_ = transport::StateSample{};
   have_remote_ = false;
+  op_ = transport::OperatorSample{};
+  console_in_ = scenario::ConsoleInput<N>{};
   misses_ = log_dropped_ = unpublished_ = seq_violations_ = 0;
 }
 
@@ -42,6 +44,7 @@ void SideTick<N>::read_remote(std::int64_t now_ns) noexcept {
       remote_state_.energy(j) = remote_.energy[j];
     }
     remote_state_.t = static_cast<double>(remote_.seq) * step_.step_s();
+    remote_state_.stop = (remote_.flags & transport::kFlagEmergencyStop) != 0;
   }
   // The watchdog's age of the data in use: its estimated delay plus the time since it arrived.
   // Before the first sample the stand-in is the agreed initial state, as of t = 0.
@@ -50,6 +53,21 @@ void SideTick<N>::read_remote(std::int64_t now_ns) noexcept {
              ? log_.held_s +
                    1e-9 * static_cast<double>(std::max<std::int64_t>(remote_.delay_est_ns, 0))
              : static_cast<double>(log_.k) * step_.step_s();
+}
+
+// The console's newest input and its age (monotonic, since it arrived), for the step.
+template <int N>
+void SideTick<N>::read_console(std::int64_t now_ns) noexcept {
+  if (!io_.console) return;
+  if (io_.console->read(op_)) {
+    console_in_.received = true;
+    for (int j = 0; j < N; ++j) console_in_.q_ref(j) = op_.q_ref[j];
+    console_in_.engaged = (op_.flags & transport::kInputEngaged) != 0;
+    console_in_.stop = (op_.flags & transport::kInputStop) != 0;
+  }
+  if (console_in_.received)
+    console_in_.age_s = 1e-9 * static_cast<double>(now_ns - op_.t_recv_mono_ns);
+  step_.set_console_input(console_in_);
 }
 
 template <int N>
@@ -62,12 +80,19 @@ void SideTick<N>::fill_sample(std::int64_t k, const side::Sample<N>& s) noexcept
   out_.flags = mode == control::SafetyMode::kHold     ? transport::kFlagSafeHold
                : mode == control::SafetyMode::kResume ? transport::kFlagResuming
                                                       : 0u;
+  // The operator's state: the slave holds on the stop; observers show all three.
+  const scenario::Coupling<N>& c = step_.coupling();
+  if (c.stop_latched()) out_.flags |= transport::kFlagEmergencyStop;
+  if (c.active()) out_.flags |= transport::kFlagEngaged;
+  if (c.stale()) out_.flags |= transport::kFlagInputStale;
+  out_.op_echo_t_send_ns = console_in_.received ? op_.t_send_ns : 0;
   out_.dof = N;
   for (int j = 0; j < N; ++j) {
     out_.q[j] = s.q(j);
     out_.dq[j] = s.dq(j);
     out_.ddq[j] = s.ddq(j);
     out_.tau[j] = log_.rec.tau[static_cast<std::size_t>(j)];
+    out_.tau_ext[j] = log_.rec.tau_ext[static_cast<std::size_t>(j)];
     out_.wave[j] = s.wave(j);
     out_.energy[j] = s.energy(j);
   }
@@ -81,6 +106,7 @@ TickStatus SideTick<N>::update(std::int64_t k, std::int64_t deadline_ns, std::in
   log_.k = k;
   log_.wake_mono_ns = now_ns;
   read_remote(now_ns);
+  read_console(now_ns);
   recording::SideRecord& rec = log_.rec;
   const side::Sample<N>& s =
       step_.step(static_cast<double>(k) * step_.step_s(), remote_state_, age_, peer_lost, rec);

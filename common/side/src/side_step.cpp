@@ -19,6 +19,10 @@ void SideStep<N>::configure(const config::Scenario& sc, Side side) {
                               scenario::integrator(sc.simulation.integrator));
   plant_.set_state(scenario::to_vec<N>(own.q0_rad), scenario::to_vec<N>(own.dq0_rad_s));
   op_ = scenario::Operator<N>(sc.op);
+  coupling_ = side == Side::kMaster
+                  ? scenario::Coupling<N>(sc.op.console, h_, scenario::to_vec<N>(own.q0_rad))
+                  : scenario::Coupling<N>();
+  console_in_ = scenario::ConsoleInput<N>{};
   env_ = scenario::Environment<N>(sc.environment);
   initial_ = Sample<N>{};
   initial_.q = plant_.q();
@@ -44,6 +48,15 @@ const Sample<N>& SideStep<N>::step(double t, const Sample<N>& remote, double age
   in_.wave_remote = remote.wave;
   in_.energy_remote = remote.energy;
   in_.t_remote = remote.t;
+  // The operator's coupling first: its emergency stop holds this very step. On the slave the
+  // master's latched stop, carried by its samples, holds it the same way.
+  Vec<N> f_console = Vec<N>::Zero();
+  if (side_ == Side::kMaster) {
+    f_console = coupling_.torque(console_in_, plant_.q(), plant_.dq());
+    sup_.set_stop(coupling_.stop_latched());
+  } else {
+    sup_.set_stop(remote.stop);
+  }
   sup_.update(ctrl_, in_, age_s, peer_lost, ctrl_out_, tau_);
   // In the safe hold the law does not run: no wave goes out or is taken in (the cumulative
   // energies stay where they are).
@@ -53,7 +66,7 @@ const Sample<N>& SideStep<N>::step(double t, const Sample<N>& remote, double age
   }
 
   if (side_ == Side::kMaster) {
-    ext_ = op_.torque(t, plant_.q(), plant_.dq());
+    ext_ = op_.torque(t, plant_.q(), plant_.dq()) + f_console;
     plant_.step(t, h_, tau_ + ext_, dynamics::Contact{});
   } else {
     const Vec<N> fe_joint = env_.joint_torque(t);
@@ -67,6 +80,7 @@ const Sample<N>& SideStep<N>::step(double t, const Sample<N>& remote, double age
   out_.wave = ctrl_out_.wave;
   out_.energy = ctrl_out_.energy;
   out_.t = t;
+  out_.stop = side_ == Side::kMaster && coupling_.stop_latched();
   put<N>(in_.q, rec.q);
   put<N>(in_.dq, rec.dq);
   put<N>(out_.ddq, rec.ddq);
@@ -83,6 +97,13 @@ const Sample<N>& SideStep<N>::step(double t, const Sample<N>& remote, double age
   rec.w_norm = ctrl_.weight_norm();
   rec.mode = static_cast<double>(sup_.mode());
   rec.limits = static_cast<double>(sup_.limit_flags());
+  if (coupling_.enabled()) {
+    put<N>(console_in_.q_ref, rec.op_in);
+    put<N>(coupling_.reference(), rec.q_ref);
+    rec.op_flags = static_cast<double>(coupling_.bits());
+    rec.op_age = console_in_.received ? console_in_.age_s : NAN;
+    rec.op_scale = coupling_.scale();
+  }
   return out_;
 }
 

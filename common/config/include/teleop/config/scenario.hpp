@@ -64,9 +64,17 @@ struct ImpedanceWindow : Window {
   std::vector<Sinusoid> reference_rad;
 };
 
+/// The operator at a console (scenario `operator.console`): the master's virtual coupling.
+struct ConsoleConfig {
+  bool enabled = false;  ///< the block is present: the master reads a console
+  double stiffness_nm_rad = 30.0, damping_nms_rad = 3.0;
+  double stale_after_s = 0.1, ramp_s = 0.05;
+};
+
 struct OperatorConfig {
   std::vector<TorqueWindow> torque;
   std::vector<ImpedanceWindow> impedance;
+  ConsoleConfig console;
 };
 
 struct PassiveContactConfig {

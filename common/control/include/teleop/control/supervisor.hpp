@@ -148,6 +148,7 @@ class Supervisor {
     prev_tau_.setZero();
     q_hold_.setZero();
     flags_ = 0;
+    stop_ = false;
     counters_ = SafetyCounters{};
   }
 
@@ -167,6 +168,11 @@ class Supervisor {
     control_step(ctrl, in, age_s, peer_lost, out, tau);
     if (!sane(tau)) fault_hold(Fault::kTorque, in, out, tau);
   }
+
+  /// The operator's emergency stop (the master's latch, or the master's flag on the slave):
+  /// holds like stale data, whether the watchdog is on or not, until cleared.
+  void set_stop(bool stop) noexcept { stop_ = stop; }
+  bool stopped() const noexcept { return stop_; }
 
   SafetyMode mode() const noexcept { return mode_; }
   std::uint8_t limit_flags() const noexcept { return flags_; }  ///< this step's LimitBits
@@ -198,7 +204,7 @@ class Supervisor {
 
   void control_step(SideController<N>& ctrl, const ControllerInput<N>& in, double age_s,
                     bool peer_lost, ControllerOutput<N>& out, VecN& tau) noexcept {
-    const bool stale = p_.enabled && (peer_lost || !(age_s <= p_.watchdog_age_s));
+    const bool stale = stop_ || (p_.enabled && (peer_lost || !(age_s <= p_.watchdog_age_s)));
     switch (mode_) {
       case SafetyMode::kNormal:
         if (stale) enter_hold(in);
@@ -342,6 +348,7 @@ class Supervisor {
   std::int64_t step_k_ = 0;         // update() calls since configure
   VecN prev_tau_ = VecN::Zero(), q_hold_ = VecN::Zero();
   std::uint8_t flags_ = 0;
+  bool stop_ = false;  ///< the operator's emergency stop (set_stop)
   SafetyCounters counters_;
 };
 

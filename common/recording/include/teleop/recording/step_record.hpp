@@ -32,6 +32,12 @@ struct SideRecord {
   double remote_seq = -1;   ///< seq of the sample in use; -1 before the first one
   double mode = 0;          ///< control::SafetyMode: 0 normal, 1 safe hold, 2 resuming
   double limits = 0;        ///< control::LimitBit: 1 torque, 2 velocity, 4 position
+  // The operator at a console (master; docs/controller.md#the-operator-at-a-console):
+  Joints op_in{};         ///< the newest console input's joint reference, as received [rad]
+  Joints q_ref{};         ///< the coupling's reference in effect (re-anchored at engage) [rad]
+  double op_flags = 0;    ///< scenario::ConsoleBits: 1 fresh, 2 engaged, 4 stop pressed, ...
+  double op_age = NAN;    ///< seconds since the newest console input arrived
+  double op_scale = 0;    ///< the coupling's fade s in [0, 1]
 };
 
 /// One control step of both sides. A side's own recording holds only that side; a merged
@@ -109,6 +115,15 @@ inline constexpr Field kFields[] = {
     scalar("offset_est", "s", "clock-offset estimate, remote - local", &SideRecord::offset_est),
     scalar("remote_seq", "", "sequence number of the sample in use, -1 before one",
            &SideRecord::remote_seq),
+    joints("op_in", "rad", "the newest console input's joint reference, as received (master)",
+           &SideRecord::op_in),
+    joints("q_ref", "rad", "the console coupling's reference in effect, re-anchored at engage",
+           &SideRecord::q_ref),
+    scalar("op_flags", "",
+           "console: bits 1 fresh, 2 engaged, 4 stop pressed, 8 stop latched, 16 coupling acts",
+           &SideRecord::op_flags),
+    scalar("op_age", "s", "console: time since its newest input arrived", &SideRecord::op_age),
+    scalar("op_scale", "", "console: the coupling's fade, 0 to 1", &SideRecord::op_scale),
 };
 
 inline constexpr Side kSides[] = {Side::kMaster, Side::kSlave};

@@ -47,6 +47,8 @@ struct TickQueues {
   SpscRing<transport::StateSample>* pub_q = nullptr;
   sem_t* pub_sem = nullptr;
   SpscRing<TickRecord>* log_q = nullptr;
+  /// Master with a console (scenario operator.console): the console reader's newest input.
+  Mailbox<transport::OperatorSample>* console = nullptr;
 };
 
 template <int N>
@@ -78,6 +80,7 @@ class SideTick {
 
  private:
   void read_remote(std::int64_t now_ns) noexcept;
+  void read_console(std::int64_t now_ns) noexcept;
   void fill_sample(std::int64_t k, const side::Sample<N>& s) noexcept;
 
   side::SideStep<N> step_;
@@ -86,6 +89,8 @@ class SideTick {
   transport::StateSample remote_{}, out_{};
   transport::SampleLimits limits_;
   side::Sample<N> remote_state_;
+  transport::OperatorSample op_{};
+  scenario::ConsoleInput<N> console_in_;
   bool have_remote_ = false, fresh_ = false;
   double age_ = 0.0;
   TickRecord log_{};

@@ -13,6 +13,7 @@
 #include "teleop/core/side.hpp"
 #include "teleop/dynamics/plant.hpp"
 #include "teleop/recording/step_record.hpp"
+#include "teleop/scenario/console.hpp"
 #include "teleop/scenario/external.hpp"
 
 namespace teleop::side {
@@ -25,6 +26,8 @@ struct Sample {
   Vec<N> q = Vec<N>::Zero(), dq = Vec<N>::Zero(), ddq = Vec<N>::Zero();
   Vec<N> wave = Vec<N>::Zero(), energy = Vec<N>::Zero();
   double t = -1.0;
+  /// The master's emergency stop is latched (docs/safety.md#the-emergency-stop): the slave holds.
+  bool stop = false;
   bool finite() const noexcept {
     return q.allFinite() && dq.allFinite() && ddq.allFinite() && wave.allFinite() &&
            energy.allFinite();
@@ -41,10 +44,16 @@ class SideStep {
   /// The step at t = k h with the remote sample in use, its age [s] (the watchdog's) and DDS's
   /// verdict on the peer. Fills this side's own fields of `rec` (q, dq, ddq, e, de, S, tau,
   /// tau_ext, the law's wave and energy fields, w_norm, mode, limits; the others are the
-  /// caller's) and returns the sample that goes out: q, dq at t, the acceleration the step
+  /// caller's; on the master also the console's op_in, q_ref, op_flags, op_age, op_scale) and
+  /// returns the sample that goes out: q, dq at t, the acceleration the step
   /// produced, the law's wave and energy, t. noexcept and allocation-free.
   const Sample<N>& step(double t, const Sample<N>& remote, double age_s, bool peer_lost,
                         recording::SideRecord& rec) noexcept;
+
+  /// Master: the console's input for the next step() (docs/controller.md#the-operator-at-a-console);
+  /// the tick sets it from the console's mailbox, teleop-sim from a recorded session.
+  void set_console_input(const scenario::ConsoleInput<N>& in) noexcept { console_in_ = in; }
+  const scenario::Coupling<N>& coupling() const noexcept { return coupling_; }
 
   /// The state the other side assumes before this side's first sample: (q(0), 0, 0).
   const Sample<N>& initial() const noexcept { return initial_; }
@@ -62,6 +71,8 @@ class SideStep {
   control::Supervisor<N> sup_;
   dynamics::Plant<N> plant_;
   scenario::Operator<N> op_;
+  scenario::Coupling<N> coupling_;
+  scenario::ConsoleInput<N> console_in_;
   scenario::Environment<N> env_;
   Sample<N> initial_;
   control::ControllerInput<N> in_;

@@ -54,6 +54,7 @@ class PaperChannel {
     out.wave = a.wave + frac * (b.wave - a.wave);
     out.energy = a.energy + frac * (b.energy - a.energy);
     out.t = a.t + frac * (b.t - a.t);
+    out.stop = frac > 0.0 ? b.stop : a.stop;  // a flag: the newer sample's once it has begun
     return out;
   }
 
