@@ -23,7 +23,7 @@ build=(
   libboost-dev libboost-math-dev libboost-system-dev libasio-dev
   libprotobuf-dev protobuf-compiler
   libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless
-  libcli11-dev
+  libcli11-dev libsdl2-dev
 )
 # What deploy/demo.sh runs besides the build: teleop-report draws its figures with gnuplot.
 demo=(gnuplot-nox)

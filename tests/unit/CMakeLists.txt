@@ -100,3 +100,4 @@ teleop_add_gtest(test_mcap LABEL unit TIMEOUT 120
 teleop_add_gtest(test_channels LABEL unit
   SOURCES channels/test_channels.cpp
   LIBS teleop::channels)
+add_subdirectory(gamepad)
