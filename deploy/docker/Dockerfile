@@ -2,8 +2,7 @@
 #   build    compilers, headers, fastddsgen and its JRE (deploy/bootstrap.sh --only build), and
 #            the build of teleop-master, teleop-slave and the tools (no tests);
 #   runtime  only what those need at run time: the Fast DDS and protobuf libraries, gnuplot for
-#            teleop-report's figures, SDL2 for the operator's game controller (common/gamepad),
-#            the binaries, the scenarios and the profiles.
+#            teleop-report's figures, the binaries, the scenarios and the profiles.
 # Build context: the repository root (.dockerignore there keeps build/, out/ and .git out):
 #   docker build -f deploy/docker/Dockerfile -t teleop:local .
 # Layer order for the cache: the package layer depends only on deploy/bootstrap.sh, the build
@@ -38,7 +37,6 @@ ENV DEBIAN_FRONTEND=noninteractive
 # libfastrtps2.9 brings libfastcdr1, libfoonathan-memory, libtinyxml2 and libssl3.
 RUN apt-get update -qq \
  && apt-get install -y -qq --no-install-recommends libfastrtps2.9 libprotobuf32 gnuplot-nox \
-      libsdl2-2.0-0 \
       >/dev/null \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb
 WORKDIR /opt/teleop
