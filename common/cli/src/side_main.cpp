@@ -36,6 +36,7 @@ struct SideArgs {
   std::string out_dir, clock_mode = "assume_synchronized", security_dir;
   double offset_ms = 0.0;
   bool no_rt = false;
+  std::vector<std::string> console_peers;
 };
 
 void add_options(CLI::App& app, SideArgs& a, runtime::SideOptions& o) {
@@ -48,6 +49,12 @@ void add_options(CLI::App& app, SideArgs& a, runtime::SideOptions& o) {
   app.add_option("--peer", o.peers,
                  "the " + a.other + "'s IPv4 address (repeatable; unicast discovery)");
   add_interface_option(app, o.interfaces);
+  if (a.name == "master") {
+    app.add_option("--console-peer", a.console_peers,
+                   "with the scenario's operator.console: the IPv4 address of the operator's "
+                   "console host (repeatable; default 127.0.0.1: teleop-console or "
+                   "teleop-monitor --drive on this host)");
+  }
   app.add_option("--clock-mode", a.clock_mode,
                  "assume_synchronized (same host, PTP, chrony) or estimate")
       ->check(CLI::IsMember({"assume_synchronized", "estimate"}));
@@ -106,6 +113,7 @@ void finish_options(const SideArgs& a, runtime::SideOptions& o) {
                                             : transport::ClockMode::kAssumeSynchronized;
   o.inject_clock_offset_ns = static_cast<std::int64_t>(a.offset_ms * 1e6);
   o.try_realtime = !a.no_rt;
+  if (!a.console_peers.empty()) o.console_peers = a.console_peers;
   o.stop = &g_stop;
   o.stop_signal = &g_signal;
   o.stop_unix_ns = &g_signal_unix_ns;
@@ -131,6 +139,7 @@ int side_main(int argc, char** argv, transport::Side side) {
   if (const std::optional<int> code = parse(app, argc, argv)) return *code;
   if (!check_ipv4_list(a.prog.c_str(), "--peer", o.peers) ||
       !check_ipv4_list(a.prog.c_str(), "--interface", o.interfaces) ||
+      !check_ipv4_list(a.prog.c_str(), "--console-peer", a.console_peers) ||
       !check_interfaces_are_local(a, o.interfaces)) {
     return 2;
   }

@@ -10,6 +10,7 @@
 #include "recorder.hpp"
 #include "teleop/control/supervisor.hpp"
 #include "teleop/runtime/side.hpp"
+#include "teleop/transport/console.hpp"
 #include "teleop/transport/endpoint.hpp"
 
 namespace teleop::runtime {
@@ -42,6 +43,8 @@ struct SideReport {
   control::SafetyCounters safety_counters;
   double step_s = 0.001;
   transport::EndpointCounters endpoint;
+  bool have_console = false;          ///< the master read a console (scenario operator.console)
+  transport::ConsoleCounters console;  ///< its reader's counters
   transport::ClockSyncEstimate clock;
   netem::ShimStats shim;
   transport::PeerGoneNotice peer_gone;

@@ -281,11 +281,25 @@ int run_side_process(const SideOptions& o) {
   if (!o.quiet && o.security.enabled)
     log::info(name, "DDS-Security on (credentials in %s)", o.security.dir.c_str());
   transport::Endpoint ep(endpoint_options(o, N), mine);
+  // The operator's console: a participant of its own, without the shim (the input does not
+  // cross the link), created before the handshake so that a console can connect early.
+  std::unique_ptr<transport::ConsoleReader> console;
+  if (o.side == Side::kMaster && sc.op.console.enabled) {
+    transport::ConsoleOptions co;
+    co.domain = o.domain;
+    co.peers = o.console_peers;
+    co.security = o.security;
+    console = std::make_unique<transport::ConsoleReader>(co, static_cast<std::uint32_t>(N));
+    if (!o.quiet)
+      log::info(name, "reading the operator's console on topic %s", transport::kOperatorTopic);
+  }
   const SessionPlan plan = establish_session(ep, mine, o);
   if (plan.exit_code != 0) return plan.exit_code;
 
   RunState<N> st(o, ep, plan, steps);
-  tick.attach(TickQueues{&ep.inbox(), &st.pub_q, &st.pub_sem, &st.log_q});
+  TickQueues io{&ep.inbox(), &st.pub_q, &st.pub_sem, &st.log_q};
+  if (console) io.console = &console->inbox();
+  tick.attach(io);
   run_threads(o, ep, plan, steps, tick, st);
   warn_realtime(name, st.realtime, o.quiet);
 
@@ -293,6 +307,10 @@ int run_side_process(const SideOptions& o) {
   const PacketCounts packets = write_packets_in(o.out_dir, st.series, h);
   const metrics::Metrics m = st.outputs.finish();
   SideReport report = side_report(o, ep, plan, tick, st, packets);
+  if (console) {
+    report.have_console = true;
+    report.console = console->counters();
+  }
   report.recording_error = st.outputs.recording_error();
   std::ofstream((fs::path(o.out_dir) / "side.json").string()) << side_json(report);
   // Printed with --quiet too: it is a warning, not the status line. Before the last line, which

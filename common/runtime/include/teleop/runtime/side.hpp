@@ -27,6 +27,9 @@ struct SideOptions {
   bool quiet = false;
   bool try_realtime = true;                 ///< SCHED_FIFO and mlockall (a failure is a warning)
   transport::SecurityOptions security;      ///< DDS-Security (scenario `security`, --security-dir)
+  /// Master with a console (scenario operator.console): where consoles are discovered
+  /// (--console-peer; the operator's host, this host by default).
+  std::vector<std::string> console_peers{"127.0.0.1"};
   const std::atomic<bool>* stop = nullptr;  ///< set by SIGINT/SIGTERM
   const std::atomic<int>* stop_signal = nullptr;            ///< which one (side.json)
   const std::atomic<std::int64_t>* stop_unix_ns = nullptr;  ///< when (CLOCK_REALTIME)
