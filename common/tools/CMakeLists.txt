@@ -16,3 +16,7 @@ target_link_libraries(teleop-compare PRIVATE teleop::core teleop::cli teleop::wa
 # The live page of a running session: a read-only DDS participant with an HTTP / WebSocket server.
 add_executable(teleop-monitor teleop_monitor.cpp)
 target_link_libraries(teleop-monitor PRIVATE teleop::monitor teleop::cli teleop::warnings)
+
+# The operator's console: a game controller (SDL2) or a scripted reference, to the master.
+add_executable(teleop-console teleop_console.cpp)
+target_link_libraries(teleop-console PRIVATE teleop::console teleop::cli teleop::warnings)

@@ -95,3 +95,8 @@ foreach(kind live browser secured late)
     REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>;$<TARGET_FILE:teleop-monitor>;$<TARGET_FILE:teleop-ws-probe>")
 endforeach()
 set_tests_properties(monitor_late PROPERTIES TIMEOUT 240)  # three pairs
+
+# The operator at a console: teleop-console's script drives a pair; the stale input's fade, the
+# emergency stop on both sides and the engage without a jump, ten trials each.
+teleop_system_test(test_operator TIMEOUT 240 SERIAL LIBS teleop::recording teleop::scenario
+  BINS teleop-master teleop-slave teleop-console)

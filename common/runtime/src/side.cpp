@@ -7,6 +7,7 @@
 #include <semaphore.h>
 #include <sys/prctl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -288,6 +289,12 @@ int run_side_process(const SideOptions& o) {
     transport::ConsoleOptions co;
     co.domain = o.domain;
     co.peers = o.console_peers;
+    // The side's interfaces, and the loopback for a console on this host: with a whitelist a
+    // participant only talks through the addresses in it.
+    co.interfaces = o.interfaces;
+    if (!co.interfaces.empty() &&
+        std::find(co.interfaces.begin(), co.interfaces.end(), "127.0.0.1") == co.interfaces.end())
+      co.interfaces.push_back("127.0.0.1");
     co.security = o.security;
     console = std::make_unique<transport::ConsoleReader>(co, static_cast<std::uint32_t>(N));
     if (!o.quiet)
