@@ -100,3 +100,10 @@ set_tests_properties(monitor_late PROPERTIES TIMEOUT 240)  # three pairs
 # emergency stop on both sides and the engage without a jump, ten trials each.
 teleop_system_test(test_operator TIMEOUT 240 SERIAL LIBS teleop::recording teleop::scenario
   BINS teleop-master teleop-slave teleop-console)
+
+# A game controller drives the master: SDL's virtual controller read by the console's own code in
+# the test process, the pair as processes; the stick's motion in both recordings, the rumble.
+find_package(SDL2 2.24 REQUIRED)
+teleop_system_test(test_console_pad TIMEOUT 120 SERIAL
+  LIBS teleop::recording teleop::console SDL2::SDL2
+  BINS teleop-master teleop-slave)
