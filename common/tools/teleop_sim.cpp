@@ -30,6 +30,7 @@ struct Args {
   std::uint64_t seed = 0;
   CLI::Option* seed_opt = nullptr;
   bool quiet = false;
+  std::string operator_from;  ///< --operator-from RUN: a recorded session's console input
 };
 
 void add_options(CLI::App& app, Args& a) {
@@ -39,6 +40,14 @@ void add_options(CLI::App& app, Args& a) {
   teleop::cli::add_duration_option(app, a.scenario);
   app.add_option("--out", a.out_dir, "output directory (default out/sim/<scenario>-<controller>)");
   app.add_flag("-q,--quiet", a.quiet, "no progress or summary on stderr");
+  app.add_option("--operator-from", a.operator_from,
+                 "replay a recorded session's console input (RUN: a networked master's run "
+                 "directory, a pair's, or its recording.mcap) on the master, open loop, with this "
+                 "run's law and network; the scenario is --scenario's, else the one the "
+                 "recording ran; the duration the session's unless --duration "
+                 "(docs/controller.md#replaying-a-session)");
+  // With --operator-from the scenario may come from the recording.
+  app.get_option("--scenario")->required(false);
 }
 
 // Progress only on runs longer than a second, at most twice a second; on a terminal one line
@@ -75,13 +84,68 @@ void print_summary(const teleop::config::Scenario& sc, const Args& a,
       m.torque_tv_rate_nm_per_s, a.out_dir.c_str());
 }
 
+// --operator-from: the recording's session, and the scenario to replay it in (--scenario's, else
+// the one it ran, with --network, --controller and --duration applied); says which on stderr.
+teleop::config::Scenario replay_scenario(const Args& a, const teleop::sim::OperatorReplay& r) {
+  namespace config = teleop::config;
+  config::Scenario sc;
+  if (!a.scenario.scenario_path.empty()) {
+    sc = teleop::cli::load_scenario(a.scenario, kProg);
+    log::info(kProg, "replaying %s's console input (%ld steps from t = %g s) in %s (--scenario)",
+              r.path.c_str(), static_cast<long>(r.steps.size()),
+              static_cast<double>(r.first_k) * r.step_s, a.scenario.scenario_path.c_str());
+  } else {
+    if (r.header.scenario_text.empty())
+      throw teleop::ConfigError(r.path + ": its header holds no scenario text: give --scenario");
+    const std::string source = r.path + " (the scenario it ran)";
+    sc = a.scenario.network_path.empty()
+             ? config::parse_scenario(r.header.scenario_text, source)
+             : config::parse_scenario(r.header.scenario_text, source,
+                                      config::load_network_override(a.scenario.network_path));
+    if (!a.scenario.controller.empty())
+      config::parse_controller(a.scenario.controller, sc.controller);
+    for (const std::string& w : config::law_warnings(sc)) log::warn(kProg, "%s", w.c_str());
+    log::info(kProg,
+              "replaying %s's console input (%ld steps from t = %g s) in the scenario it ran "
+              "(%s, from the recording's header; --scenario to use another)",
+              r.path.c_str(), static_cast<long>(r.steps.size()),
+              static_cast<double>(r.first_k) * r.step_s,
+              sc.name.empty() ? "unnamed" : sc.name.c_str());
+  }
+  if (a.scenario.duration_s > 0) {
+    sc.simulation.duration_s = a.scenario.duration_s;
+  } else {
+    sc.simulation.duration_s = r.duration_s();
+    log::info(kProg,
+              "duration %g s, the session's (--duration for another; past it the input "
+              "goes stale)",
+              sc.simulation.duration_s);
+  }
+  if (r.gaps > 0)
+    log::warn(kProg, "%s misses %ld steps: each replays the input before it, aged by a step",
+              r.path.c_str(), r.gaps);
+  teleop::sim::check_operator_replay(r, sc);
+  return sc;
+}
+
 int simulate(Args& a) {
-  const teleop::config::Scenario sc = teleop::cli::load_scenario(a.scenario, "teleop-sim");
+  std::optional<teleop::sim::OperatorReplay> replay;
+  if (!a.operator_from.empty()) {
+    replay = teleop::sim::load_operator_replay(a.operator_from);
+  } else if (a.scenario.scenario_path.empty()) {
+    throw teleop::ConfigError("teleop-sim: --scenario is required (or --operator-from RUN)");
+  }
+  const teleop::config::Scenario sc =
+      replay ? replay_scenario(a, *replay) : teleop::cli::load_scenario(a.scenario, kProg);
   if (a.out_dir.empty()) {
-    const std::string stem = std::filesystem::path(a.scenario.scenario_path).stem().string();
-    a.out_dir = "out/sim/" + stem + "-" + teleop::config::to_string(sc.controller);
+    const std::string stem = a.scenario.scenario_path.empty()
+                                 ? sc.name
+                                 : std::filesystem::path(a.scenario.scenario_path).stem().string();
+    a.out_dir = std::string(replay ? "out/sim/replay-" : "out/sim/") + stem + "-" +
+                teleop::config::to_string(sc.controller);
   }
   teleop::sim::SimOptions opt;
+  if (replay) opt.operator_replay = &*replay;
   opt.out_dir = a.out_dir;
   opt.stop = &g_stop;
   std::signal(SIGINT, on_signal);
@@ -116,7 +180,8 @@ int main(int argc, char** argv) {
       "delay, loss and duplication as on the wire, the newest kept (and the per-packet fates\n"
       "written to packets_forward.csv / packets_backward.csv, replayable with trace_file).\n"
       "Writes recording.mcap, trajectory.csv and metrics.json into --out. Same scenario and seed\n"
-      "give byte-identical outputs."};
+      "give byte-identical outputs. --operator-from RUN replays a recorded live session's\n"
+      "console input on the master, open loop, with any law and network."};
   Args a;
   add_options(app, a);
   if (const std::optional<int> code = teleop::cli::parse(app, argc, argv)) return *code;

@@ -47,6 +47,12 @@ teleop_system_test(test_networked TIMEOUT 200 SERIAL
 teleop_system_test(test_network_override TIMEOUT 200 SERIAL LIBS teleop::recording
   BINS teleop-sim teleop-master teleop-slave teleop-report)
 
+# teleop-sim --operator-from: a pair driven 15 s by a scripted console (a ConsoleWriter in the
+# test), its master's console input replayed with the same law and the run's packet delays
+# (within the demo's replay tolerance) and with P+d (another trajectory); the refusals. About 60 s.
+teleop_system_test(test_operator_replay TIMEOUT 300 SERIAL LIBS teleop::recording teleop::transport
+  BINS teleop-sim teleop-master teleop-slave)
+
 # P+d, wave variables and TDPA as two processes through the shims; different laws refuse.
 teleop_system_test(test_laws_pair TIMEOUT 200 SERIAL LIBS teleop::recording
   BINS teleop-master teleop-slave)

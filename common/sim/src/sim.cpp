@@ -1,10 +1,12 @@
 // The offline closed loop: both plants, both controllers, the channel in memory, the outputs.
 #include "teleop/sim/sim.hpp"
 
-#include <stdexcept>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <stdexcept>
 
 #include "teleop/metrics/header.hpp"
 #include "teleop/metrics/run_outputs.hpp"
@@ -112,6 +114,7 @@ SimResult run_closed_loop(const config::Scenario& sc, const SimOptions& opt) {
   for (long k = 0; k < steps; ++k) {
     const double t = static_cast<double>(k) * h;
     rec.t = t;
+    if (opt.operator_replay) master.set_console_input(opt.operator_replay->at<N>(k));
     const Sample<N>& from_s = bwd.receive(k, t, rm);
     const Sample<N>& from_m = fwd.receive(k, t, rs);
     const Sample<N>& to_s = master.step(t, from_s, bwd.watchdog_age(), false, rm);
@@ -140,7 +143,94 @@ SimResult run_closed_loop(const config::Scenario& sc, const SimOptions& opt) {
   return result;
 }
 
+std::string resolve_recording(const std::string& run) {
+  const fs::path p(run);
+  if (!fs::is_directory(p)) return run;
+  // A pair's run directory (deploy/demo.sh's run/: master/ and slave/) or one side's.
+  if (fs::exists(p / "master" / recording::kFileName) ||
+      fs::exists(p / "master" / recording::kOldFileName))
+    return recording::path_in((p / "master").string());
+  return recording::path_in(run);
+}
+
 }  // namespace
+
+OperatorReplay load_operator_replay(const std::string& run) {
+  OperatorReplay r;
+  r.path = resolve_recording(run);
+  if (!fs::exists(r.path))
+    throw ConfigError("--operator-from " + run + ": no recording there (" + r.path + ")");
+  recording::Contents c = recording::read(r.path);
+  r.header = c.header;
+  const std::string who =
+      r.path + " (" + (c.header.producer.empty() ? "?" : c.header.producer) + "): ";
+  if (!c.header.has_master)
+    throw ConfigError(who +
+                      "not a master's recording (it holds the slave's steps only); "
+                      "--operator-from takes the master's");
+  if (!(c.header.step_s > 0.0)) throw ConfigError(who + "its header has no step");
+  r.step_s = c.header.step_s;
+  // The scenario it ran must have had a console, or the console's fields say nothing.
+  bool had_console = true;  // a recorded text that does not parse here: the fields decide below
+  try {
+    had_console = config::parse_scenario(c.header.scenario_text, r.path).op.console.enabled;
+  } catch (const ConfigError&) {
+  }
+  if (!had_console)
+    throw ConfigError(who +
+                      "the scenario it ran has no operator.console: the recording holds "
+                      "no console input");
+  // One entry per step k = round(t / h) on the session's step grid.
+  std::map<long, const recording::SideRecord*> by_k;
+  for (const recording::StepRecord& s : c.steps) {
+    if (!s.has(Side::kMaster)) continue;
+    by_k[std::lround(s.t / r.step_s)] = &s.of(Side::kMaster);
+  }
+  if (by_k.empty()) throw ConfigError(who + "holds no master step");
+  r.first_k = by_k.begin()->first;
+  const long last = by_k.rbegin()->first;
+  r.steps.reserve(static_cast<std::size_t>(last - r.first_k + 1));
+  for (long k = r.first_k; k <= last; ++k) {
+    const auto it = by_k.find(k);
+    if (it == by_k.end()) {  // a step the recorder lost: the input before it, one step older
+      OperatorReplay::Step s = r.steps.back();
+      s.age_s += r.step_s;
+      r.steps.push_back(s);
+      ++r.gaps;
+      continue;
+    }
+    const recording::SideRecord& m = *it->second;
+    OperatorReplay::Step s;
+    s.q_ref = m.op_in;
+    const unsigned flags = static_cast<unsigned>(m.op_flags);
+    s.received = std::isfinite(m.op_age);
+    s.engaged = (flags & scenario::kConsoleEngaged) != 0;
+    s.stop = (flags & scenario::kConsoleStopPressed) != 0;
+    s.age_s = s.received ? m.op_age : 0.0;
+    if (s.received) ++r.received;
+    r.steps.push_back(s);
+  }
+  if (r.received == 0)
+    throw ConfigError(who + "no console input in its " + std::to_string(r.steps.size()) +
+                      " steps (op_age is never set: no console fed it, or it was made before "
+                      "the console's fields)");
+  return r;
+}
+
+void check_operator_replay(const OperatorReplay& replay, const config::Scenario& sc) {
+  const std::string src = sc.source_path.empty() ? "the scenario" : sc.source_path;
+  if (!sc.op.console.enabled)
+    throw ConfigError(src +
+                      ": no operator.console: the replayed console input would act on "
+                      "nothing (docs/controller.md#replaying-a-session)");
+  if (replay.header.dof != 0 && replay.header.dof != sc.dof)
+    throw ConfigError(src + ": dof = " + std::to_string(sc.dof) + ", the recording " + replay.path +
+                      " has dof = " + std::to_string(replay.header.dof));
+  if (std::abs(replay.step_s - sc.simulation.step_s) > 1e-12)
+    throw ConfigError(src + ": simulation.step_s = " + std::to_string(sc.simulation.step_s) +
+                      ", the recording " + replay.path + " stepped at " +
+                      std::to_string(replay.step_s) + " s");
+}
 
 void apply_seed(config::Scenario& sc, std::uint64_t seed) {
   // Every stream of each link: loss, duplication, regime switching, the delay model's noise and
@@ -151,6 +241,7 @@ void apply_seed(config::Scenario& sc, std::uint64_t seed) {
 
 SimResult run(const config::Scenario& scenario, const SimOptions& options) {
   config::Scenario sc = scenario;
+  if (options.operator_replay) check_operator_replay(*options.operator_replay, sc);
   if (options.seed) apply_seed(sc, *options.seed);
   {  // the loader checks this too; a scenario built in code must not get past it either
     Problems problems;
