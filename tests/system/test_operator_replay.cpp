@@ -73,10 +73,10 @@ class ScriptedConsole {
   explicit ScriptedConsole(int domain) {
     teleop::transport::ConsoleOptions o;
     o.domain = domain;
-    // As the master's reader: peer 127.0.0.1 (its --console-peer default), every interface (it
-    // does not restrict its console participant to --interface; a writer on loopback only does
-    // not match it).
+    // As the master's reader: peer 127.0.0.1 (its --console-peer default), on the loopback (the
+    // sides run with --interface 127.0.0.1, and the master's console participant with it).
     o.peers = {"127.0.0.1"};
+    o.interfaces = {"127.0.0.1"};
     writer_ = std::make_unique<teleop::transport::ConsoleWriter>(o);
     thread_ = std::thread([this] { loop(); });
   }
