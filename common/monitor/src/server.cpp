@@ -17,6 +17,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "teleop/core/json.hpp"
 #include "teleop/core/time.hpp"
 #include "teleop/monitor/frame_queue.hpp"
 
@@ -56,8 +57,18 @@ void prepare_server_stream(Stream& ws, int send_buffer, std::size_t read_max) {
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(tcp::socket&& socket, std::size_t queue) : ws_(std::move(socket)), queue_(queue) {
-    // 32 kB: about a second of frames; clients have nothing to say (whatever they send is ignored)
+  /// `on_text`: each text message the client sends (the drive panel's input); `on_closed`: once,
+  /// when the connection is gone. Both on the network thread.
+  using OnText = std::function<void(const std::shared_ptr<WsSession>&, const std::string&)>;
+  using OnClosed = std::function<void(const WsSession*)>;
+
+  WsSession(tcp::socket&& socket, std::size_t queue, OnText on_text, OnClosed on_closed)
+      : ws_(std::move(socket)),
+        queue_(queue),
+        on_text_(std::move(on_text)),
+        on_closed_(std::move(on_closed)) {
+    // 32 kB: about a second of frames. 4 kB per client message: a drive message of 8 joints is
+    // about 250 bytes; a bigger one ends the connection (Beast's message-too-big).
     prepare_server_stream(ws_, 32768, 4096);
   }
 
@@ -95,6 +106,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   bool is_open() const noexcept { return open_; }
   std::uint64_t dropped() const noexcept { return queue_.dropped(); }
+  /// When this client's last drive input was taken (CLOCK_MONOTONIC; 0: never).
+  std::int64_t last_input_ns = 0;
 
  private:
   void write(const Frame& f) {
@@ -118,8 +131,18 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     ws_.async_read(rbuf_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
       if (ec) {
         self->open_ = false;
+        // A read is always pending while the session lives, so every way of ending (the client
+        // closing, a write error, close()) ends up here: the one place to say it is gone.
+        if (self->on_closed_) {
+          auto f = std::move(self->on_closed_);
+          self->on_closed_ = nullptr;
+          f(self.get());
+        }
         return;
       }
+      if (self->ws_.got_text() && self->on_text_ && self->open_) {
+        self->on_text_(self, beast::buffers_to_string(self->rbuf_.data()));
+      }  // binary: nothing is offered that way, ignored
       self->rbuf_.consume(self->rbuf_.size());
       self->read();
     });
@@ -127,6 +150,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   websocket::stream<beast::tcp_stream> ws_;
   FrameQueue queue_;
+  OnText on_text_;
+  OnClosed on_closed_;
   Frame in_flight_;
   beast::flat_buffer rbuf_;
   bool open_ = false, writing_ = false;
@@ -303,13 +328,81 @@ bool offers_foxglove(const Request& req) {
   return false;
 }
 
+// Deepest nesting of brackets in `text`, ignoring those inside strings: the JSON reader recurses,
+// and a message is only checked for depth before it is read.
+int nesting(const std::string& text) {
+  int depth = 0, deepest = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') ++i;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
 }  // namespace
+
+DriveParse parse_drive(const std::string& text, std::uint32_t dof) {
+  DriveParse out;
+  const auto invalid = [&out](std::string why) {
+    out.kind = DriveParse::Kind::kInvalid;
+    out.error = std::move(why);
+    return out;
+  };
+  if (dof < 1 || dof > transport::kMaxJoints) return invalid("the session's dof is not known yet");
+  if (nesting(text) > 4) return invalid("nested too deeply");
+  json::Json j;
+  try {
+    j = json::parse_json(text);
+  } catch (const std::exception& e) {
+    return invalid(e.what());
+  }
+  if (j.type != json::Json::Type::kObject || !j.has("drive") ||
+      j["drive"].type != json::Json::Type::kObject) {
+    return invalid("not {\"drive\": {...}}");
+  }
+  const json::Json& d = j["drive"];
+  if (!d.has("q_ref") || d["q_ref"].type != json::Json::Type::kArray)
+    return invalid("no q_ref array");
+  const auto& q = d["q_ref"].array;
+  if (q.size() != dof) {
+    return invalid("q_ref has " + std::to_string(q.size()) + " values, the session " +
+                   std::to_string(dof) + " joints");
+  }
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    if (q[k].type != json::Json::Type::kNumber) return invalid("q_ref holds a non-number");
+    if (!std::isfinite(q[k].number)) return invalid("q_ref holds a value that is not finite");
+    if (std::fabs(q[k].number) > kMaxAbsDriveQ) return invalid("|q_ref| beyond 1e3 rad");
+    out.input.q_ref[k] = q[k].number;
+  }
+  for (const char* key : {"engaged", "stop"}) {
+    if (d.has(key) && d[key].type != json::Json::Type::kBool)
+      return invalid(std::string(key) + " is not true or false");
+  }
+  out.input.dof = dof;
+  out.input.engaged = d.has("engaged") && d["engaged"].b;
+  out.input.stop = d.has("stop") && d["stop"].b;
+  out.kind = DriveParse::Kind::kDrive;
+  return out;
+}
 
 struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   ServerOptions opt;
   SessionView& view;
   std::function<FrameExtras()> extras;
   FoxgloveFeed* feed;
+  DriveSink* drive;
+  DriveStatus drive_status;          // the counts; `driver` and `published` set each tick
+  std::weak_ptr<WsSession> driver;   // the driving page, while it is connected
   std::shared_ptr<const std::vector<foxglove::Channel>> fox_channels;  // the feed's, copied
   std::string session_id;  // serverInfo's: this server's start (CLOCK_REALTIME ns)
   net::io_context ioc{1};
@@ -331,17 +424,62 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   int stop_signal = 0;
   bool stopping = false;
 
-  Impl(const ServerOptions& o, SessionView& v, std::function<FrameExtras()> e, FoxgloveFeed* f)
+  Impl(const ServerOptions& o, SessionView& v, std::function<FrameExtras()> e, FoxgloveFeed* f,
+       DriveSink* d)
       : opt(o),
         view(v),
         extras(std::move(e)),
         feed(f),
+        drive(d),
         fox_channels(f ? std::make_shared<const std::vector<foxglove::Channel>>(f->channels())
                        : nullptr),
         session_id(std::to_string(clock_ns(CLOCK_REALTIME))) {
     const double n = std::ceil(o.rate_hz * o.backfill_s);
     ring_cap = n > 0 ? static_cast<std::size_t>(n) : 0;
     ring.reserve(ring_cap);
+    drive_status.enabled = d != nullptr;
+  }
+
+  // A page's text message on /ws. Without a drive sink the monitor stays read-only: counted, not
+  // even read. With one: checked, then the driver's go to the sink and the others' are refused.
+  void on_text(const std::shared_ptr<WsSession>& c, const std::string& text) {
+    if (!drive) {
+      ++drive_status.ignored;
+      return;
+    }
+    const DriveParse p = parse_drive(text, view.drive_dof());
+    if (p.kind != DriveParse::Kind::kDrive) {
+      ++drive_status.invalid;
+      return;
+    }
+    const std::int64_t now = clock_ns(CLOCK_MONOTONIC);
+    std::shared_ptr<WsSession> d = driver.lock();
+    if (d && !d->is_open()) d.reset();
+    // The first page that sends drives; a driver silent for kDriverTakeoverS gives way.
+    if (d && d != c &&
+        1e-9 * static_cast<double>(now - d->last_input_ns) > kDriverTakeoverS) {
+      d.reset();
+    }
+    if (d && d != c) {
+      ++drive_status.refused;
+      return;
+    }
+    driver = c;
+    c->last_input_ns = now;
+    DriveInput in = p.input;
+    in.t_mono_ns = now;
+    ++drive_status.accepted;
+    drive->on_input(in);
+  }
+
+  // A /ws client has gone: if it was driving, the sink publishes no more (a page that goes away
+  // is a hand that lets go).
+  void on_closed(const WsSession* c) {
+    if (!drive) return;
+    if (driver.lock().get() == c) {
+      driver.reset();
+      drive->on_release();
+    }
   }
 
   void keep(const Frame& f) {
@@ -443,7 +581,15 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
           return;
         }
         stream.expires_never();
-        auto ws = std::make_shared<WsSession>(stream.release_socket(), server->opt.client_queue);
+        std::weak_ptr<Impl> weak = server;
+        auto ws = std::make_shared<WsSession>(
+            stream.release_socket(), server->opt.client_queue,
+            [weak](const std::shared_ptr<WsSession>& c, const std::string& text) {
+              if (auto srv = weak.lock()) srv->on_text(c, text);
+            },
+            [weak](const WsSession* c) {
+              if (auto srv = weak.lock()) srv->on_closed(c);
+            });
         ws->start(req, [srv = server](const std::shared_ptr<WsSession>& c) {
           srv->clients.push_back(c);
           // The window so far first (its last frame is the newest), then the live stream.
@@ -552,10 +698,25 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
         for (const foxglove::Message& m : fox_messages) c->push(m);
       }
     }
+    std::shared_ptr<WsSession> d = driver.lock();
+    if (d && !d->is_open()) d.reset();
+    drive_status.driver = d != nullptr;
+    drive_status.published = drive ? drive->published() : 0;
+    ex.drive = drive_status;
     latest = std::make_shared<const std::string>(
         view.frame(clock_ns(CLOCK_MONOTONIC), clock_ns(CLOCK_REALTIME), ex));
     keep(latest);
-    for (auto& c : live) c->push(latest);
+    // The driving page's copy says so: the frame ends with the drive object (view.hpp).
+    Frame driver_frame;
+    if (d) {
+      const std::string tail = drive_json(ex.drive, false) + "}";
+      if (latest->size() >= tail.size() &&
+          latest->compare(latest->size() - tail.size(), tail.size(), tail) == 0) {
+        driver_frame = std::make_shared<const std::string>(
+            latest->substr(0, latest->size() - tail.size()) + drive_json(ex.drive, true) + "}");
+      }
+    }
+    for (auto& c : live) c->push(c == d && driver_frame ? driver_frame : latest);
   }
 
   void shutdown() {
@@ -568,6 +729,10 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
     for (auto& w : clients) {
       if (auto c = w.lock()) c->close();
     }
+    if (drive && !driver.expired()) {
+      driver.reset();
+      drive->on_release();
+    }
     for (auto& w : fox_clients) {
       if (auto c = w.lock()) c->close();
     }
@@ -575,8 +740,8 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
 };
 
 Server::Server(const ServerOptions& options, SessionView& view, std::function<FrameExtras()> extras,
-               FoxgloveFeed* foxglove)
-    : impl_(std::make_shared<Impl>(options, view, std::move(extras), foxglove)) {
+               FoxgloveFeed* foxglove, DriveSink* drive)
+    : impl_(std::make_shared<Impl>(options, view, std::move(extras), foxglove, drive)) {
   Impl& m = *impl_;
   const std::string where = options.listen_host + ":" + std::to_string(options.listen_port);
   beast::error_code ec;

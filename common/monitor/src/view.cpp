@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "teleop/core/json_writer.hpp"
 
@@ -80,7 +81,20 @@ void SessionView::on_state(Side side, const transport::StateSample& s,
         (!slave_echoes_.empty() && s.t_send_ns - slave_echoes_.front().t_send_ns > 5'000'000'000)) {
       slave_echoes_.pop_front();
     }
-  } else if (s.echo_t_send_ns != 0 && s.echo_t_send_ns != last_master_echo_ns_) {
+  } else if (s.op_echo_t_send_ns != 0 && s.op_echo_t_send_ns != last_op_echo_ns_) {
+    // The first master sample that used a new operator input: from that input's publication
+    // (the console's CLOCK_REALTIME) to this state's arrival here (ours). The console is this
+    // process under --drive, so one clock; for another console it includes the clocks' offset.
+    const bool first = last_op_echo_ns_ == 0;
+    last_op_echo_ns_ = s.op_echo_t_send_ns;
+    // The first one seen may be an input taken up long before the monitor started.
+    if (!first && s.t_recv_ns != 0) {
+      op_latency_ms_.push_back(1e-6 * static_cast<double>(s.t_recv_ns - s.op_echo_t_send_ns));
+      ++op_latency_n_;
+      if (op_latency_ms_.size() > kLatencyKeep) op_latency_ms_.pop_front();
+    }
+  }
+  if (side == Side::kMaster && s.echo_t_send_ns != 0 && s.echo_t_send_ns != last_master_echo_ns_) {
     last_master_echo_ns_ = s.echo_t_send_ns;
     const auto it = std::lower_bound(slave_echoes_.begin(), slave_echoes_.end(), s.echo_t_send_ns,
                                      [](const Echo& e, std::int64_t t) { return e.t_send_ns < t; });
@@ -122,6 +136,30 @@ void SessionView::take_samples(Taken& out) {
   }
   out.digest = {master_.digest, slave_.digest};
   out.dropped = kept_dropped_;
+}
+
+std::uint32_t SessionView::drive_dof() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (master_.digest && master_.digest->dof >= 1 && master_.digest->dof <= transport::kMaxJoints)
+    return master_.digest->dof;
+  return master_.have ? master_.s.dof : 0;
+}
+
+std::string drive_json(const DriveStatus& d, bool driving) {
+  json::Object o;
+  o.boolean("enabled", d.enabled)
+      .boolean("driving", driving)
+      .boolean("others", d.driver && !driving)
+      .str("message", !d.enabled  ? "drive is off (teleop-monitor --drive enables it)"
+                      : driving   ? "this page is driving"
+                      : d.driver  ? "another page is driving"
+                                  : "nobody is driving")
+      .uinteger("published", d.published)
+      .uinteger("accepted", d.accepted)
+      .uinteger("ignored", d.ignored)
+      .uinteger("invalid", d.invalid)
+      .uinteger("refused", d.refused);
+  return o.text();
 }
 
 std::uint64_t SessionView::rejected() const {
@@ -201,9 +239,11 @@ struct SessionView::FrameBuilder {
           .raw("q", array(d.s.q, d.s.dof))
           .raw("dq", array(d.s.dq, d.s.dof))
           .raw("tau", array(d.s.tau, d.s.dof))
+          .raw("tau_ext", array(d.s.tau_ext, d.s.dof))
           .num("age_ms", 1e-6 * static_cast<double>(now_ns - d.s.t_recv_mono_ns));
     } else {
-      for (const char* key : {"seq", "t_s", "mode", "q", "dq", "tau", "age_ms"}) o.raw(key, "null");
+      for (const char* key : {"seq", "t_s", "mode", "q", "dq", "tau", "tau_ext", "age_ms"})
+        o.raw(key, "null");
     }
     o.num("rate_hz",
           span_s > 0 ? static_cast<double>(last.received[k] - first.received[k]) / span_s : NAN)
@@ -282,6 +322,36 @@ struct SessionView::FrameBuilder {
     f.object("clock", clock);
   }
 
+  // The operator's state at the master, from its newest sample's flags, and the input -> master
+  // latency; nulls before any master sample.
+  void add_operator(json::Object& f) const {
+    const SideData& m = v.master_;
+    json::Object op;
+    if (m.have) {
+      const std::uint32_t fl = m.s.flags;
+      const bool stopped = fl & transport::kFlagEmergencyStop;
+      const bool stale = fl & transport::kFlagInputStale;
+      const bool engaged = fl & transport::kFlagEngaged;
+      // One word, the most pressing first: a latched stop outranks stale input.
+      op.boolean("engaged", engaged)
+          .boolean("stopped", stopped)
+          .boolean("stale", stale)
+          .str("state", stopped ? "STOPPED" : stale ? "input stale" : engaged ? "engaged"
+                                                                                : "disengaged");
+    } else {
+      for (const char* key : {"engaged", "stopped", "stale", "state"}) op.raw(key, "null");
+    }
+    if (!v.op_latency_ms_.empty()) {
+      std::vector<double> sorted(v.op_latency_ms_.begin(), v.op_latency_ms_.end());
+      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+      op.num("latency_ms", v.op_latency_ms_.back()).num("latency_p50_ms", sorted[sorted.size() / 2]);
+    } else {
+      op.raw("latency_ms", "null").raw("latency_p50_ms", "null");
+    }
+    op.uinteger("latency_n", v.op_latency_n_);
+    f.object("operator", op);
+  }
+
   SessionView& v;
   const std::int64_t now_ns;
   const Tick& first;
@@ -325,6 +395,9 @@ std::string SessionView::frame(std::int64_t now_mono_ns, std::int64_t now_unix_n
       .integer("foxglove_clients", extras.foxglove_clients)
       .uinteger("foxglove_dropped", extras.foxglove_dropped);
   f.object("monitor", mon);
+  b.add_operator(f);
+  // Last, so that the server can make the driving page's copy by replacing it (drive_json()).
+  f.raw("drive", drive_json(extras.drive, false));
   return f.text();
 }
 

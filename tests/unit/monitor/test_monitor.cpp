@@ -1,16 +1,24 @@
 // teleop-monitor's pieces without DDS: the JSON frame against the samples that made it,
 // decimation to the display tick, the delays from the echo fields, lost vs superseded samples from
 // the receivers' counts, each side's link lengths from its digest, the per-client queue's
-// dropping, the page's test hook, and (over a real socket) the backfill a new client gets first.
+// dropping, the page's test hook, and (over a real socket) the backfill a new client gets first;
+// the drive panel's pieces: the operator's state and the input latency in the frame, the drive
+// message's checks, and (over real sockets) one driver at a time, the others refused, malformed
+// messages counted, the driver's release when its socket closes.
 #include <gtest/gtest.h>
 
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <functional>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "teleop/core/json.hpp"
 #include "teleop/monitor/frame_queue.hpp"
@@ -378,6 +386,272 @@ TEST(MonitorServer, ANewClientGetsTheWindowFirst) {
   }
   EXPECT_EQ(next["type"].str, "frame");
   EXPECT_EQ(next["n"].num(), fs.back()["n"].num() + 1);
+}
+
+// --- The drive panel -------------------------------------------------------------------------
+
+TEST(MonitorFrame, TauExtAndTheOperatorsState) {
+  SessionView v;
+  Json f = frame_at(v, kMono0);
+  EXPECT_EQ(f["operator"]["state"].type, Json::Type::kNull);
+  EXPECT_EQ(f["operator"]["latency_ms"].type, Json::Type::kNull);
+  EXPECT_EQ(f["master"]["tau_ext"].type, Json::Type::kNull);
+  EXPECT_FALSE(f["drive"]["enabled"].b);
+  StateSample m = sample(10, 0, kMs), s = sample(10, 0, kMs);
+  m.tau_ext[0] = 1.5;
+  m.tau_ext[1] = -0.25;
+  s.tau_ext[1] = 7.0;
+  m.flags = teleop::transport::kFlagEngaged;
+  v.on_state(Side::kMaster, m, kWriter);
+  v.on_state(Side::kSlave, s, kWriter);
+  f = frame_at(v, m.t_recv_mono_ns);
+  EXPECT_EQ(f["master"]["tau_ext"].numbers(), (std::vector<double>{1.5, -0.25}));
+  EXPECT_EQ(f["slave"]["tau_ext"].numbers(), (std::vector<double>{0.0, 7.0}));
+  EXPECT_EQ(f["operator"]["state"].str, "engaged");
+  EXPECT_TRUE(f["operator"]["engaged"].b);
+  EXPECT_FALSE(f["operator"]["stopped"].b);
+  const auto state_of = [&](std::uint32_t flags) {
+    m.flags = flags;
+    v.on_state(Side::kMaster, m, kWriter);
+    return frame_at(v, m.t_recv_mono_ns)["operator"];
+  };
+  EXPECT_EQ(state_of(0)["state"].str, "disengaged");
+  EXPECT_EQ(state_of(teleop::transport::kFlagInputStale)["state"].str, "input stale");
+  const Json op = state_of(teleop::transport::kFlagEmergencyStop | teleop::transport::kFlagInputStale);
+  EXPECT_EQ(op["state"].str, "STOPPED");  // a latched stop says so first
+  EXPECT_TRUE(op["stopped"].b);
+  EXPECT_TRUE(op["stale"].b);
+}
+
+TEST(MonitorFrame, InputLatencyFromTheMastersEcho) {
+  SessionView v;
+  // 1 kHz master samples; a new input every 10 ms, taken up by the master and back here 7 ms
+  // after it was published (every 5th: 9 ms). The first echo seen is not counted (it may be an
+  // input taken long before the monitor started).
+  std::int64_t input_t = 0;
+  for (std::uint64_t k = 0; k < 500; ++k) {
+    StateSample m = sample(k, 0, kMs);
+    const std::int64_t slot = static_cast<std::int64_t>(k / 10);
+    const std::int64_t lat = (slot % 5 == 4 ? 9 : 7) * kMs;
+    if (k % 10 == 0) input_t = m.t_recv_ns - lat;
+    m.op_echo_t_send_ns = input_t;
+    v.on_state(Side::kMaster, m, kWriter);
+  }
+  const Json op = frame_at(v, kMono0 + 500 * kMs)["operator"];
+  EXPECT_EQ(op["latency_n"].num(), 49);
+  EXPECT_NEAR(op["latency_ms"].num(), 9.0, 1e-6);  // slot 49
+  EXPECT_NEAR(op["latency_p50_ms"].num(), 7.0, 1e-6);
+}
+
+TEST(MonitorDrive, ParsesAndChecksTheMessage) {
+  using teleop::monitor::DriveParse;
+  using teleop::monitor::parse_drive;
+  const auto ok = [](const std::string& t, std::uint32_t dof = 2) {
+    return parse_drive(t, dof).kind == DriveParse::Kind::kDrive;
+  };
+  DriveParse p = parse_drive(R"({"drive":{"q_ref":[0.5,-1.25],"engaged":true,"stop":false}})", 2);
+  ASSERT_EQ(p.kind, DriveParse::Kind::kDrive) << p.error;
+  EXPECT_EQ(p.input.dof, 2u);
+  EXPECT_EQ(p.input.q_ref[0], 0.5);
+  EXPECT_EQ(p.input.q_ref[1], -1.25);
+  EXPECT_TRUE(p.input.engaged);
+  EXPECT_FALSE(p.input.stop);
+  p = parse_drive(R"({"drive":{"q_ref":[1,2,3],"stop":true},"extra":1})", 3);
+  ASSERT_EQ(p.kind, DriveParse::Kind::kDrive) << p.error;
+  EXPECT_FALSE(p.input.engaged);  // absent: not engaged
+  EXPECT_TRUE(p.input.stop);
+  EXPECT_TRUE(ok(R"({"drive":{"q_ref":[1000,-1000]}})"));
+  for (const char* bad : {
+           "", "hello", "{", "[]", "null", "{\"drive\":1}", "{\"drive\":{}}",
+           R"({"drive":{"q_ref":[1]}})",          // dof 1 for a 2-joint session
+           R"({"drive":{"q_ref":[1,2,3]}})",      // dof 3
+           R"({"drive":{"q_ref":[nan,0]}})",      // not finite (strtod reads it)
+           R"({"drive":{"q_ref":[1e999,0]}})",    // inf
+           R"({"drive":{"q_ref":[1000.5,0]}})",   // beyond 1e3 rad
+           R"({"drive":{"q_ref":["1",0]}})",      // not a number
+           R"({"drive":{"q_ref":[1,0],"engaged":1}})",
+           R"({"drive":{"q_ref":[1,0]}} trailing)",
+           R"({"drive":{"q_ref":[[[[[[1]]]]],0]}})",  // nested too deeply
+       }) {
+    EXPECT_FALSE(ok(bad)) << bad;
+  }
+  EXPECT_FALSE(ok(std::string(3000, '['))) << "deep nesting";
+  EXPECT_FALSE(ok(R"({"drive":{"q_ref":[0,0]}})", 0)) << "no session dof yet";
+  EXPECT_FALSE(ok(R"({"drive":{"q_ref":[0,0,0,0,0,0,0,0,0]}})", 9));
+}
+
+// A sink that records what the server hands it (on the network thread; read by the test's).
+struct RecordingSink final : teleop::monitor::DriveSink {
+  void on_input(const teleop::monitor::DriveInput& in) override {
+    std::lock_guard<std::mutex> lock(mu);
+    inputs.push_back(in);
+  }
+  void on_release() override { ++releases; }
+  std::uint64_t published() const override { return 77; }
+  std::size_t count() {
+    std::lock_guard<std::mutex> lock(mu);
+    return inputs.size();
+  }
+  teleop::monitor::DriveInput back() {
+    std::lock_guard<std::mutex> lock(mu);
+    return inputs.back();
+  }
+  std::mutex mu;
+  std::vector<teleop::monitor::DriveInput> inputs;
+  std::atomic<int> releases{0};
+};
+
+// A /ws client for the drive tests: sends text, reads frames until one passes a test.
+struct WsClient {
+  boost::asio::io_context ioc;
+  boost::beast::websocket::stream<boost::asio::ip::tcp::socket> ws{ioc};
+  explicit WsClient(std::uint16_t port) {
+    ws.next_layer().connect({boost::asio::ip::make_address("127.0.0.1"), port});
+    ws.handshake("127.0.0.1", "/ws");
+  }
+  void send(const std::string& text) {
+    ws.text(true);
+    ws.write(boost::asio::buffer(text));
+  }
+  // The first live frame (not the backfill) for which `want` holds, within `max_frames` (the
+  // server sends 100 a second, so this is bounded in time too); null Json when none did.
+  Json until(const std::function<bool(const Json&)>& want, int max_frames = 300) {
+    for (int k = 0; k < max_frames; ++k) {
+      boost::beast::flat_buffer buf;
+      ws.read(buf);
+      const Json f = teleop::json::parse_json(boost::beast::buffers_to_string(buf.data()));
+      if (f["type"].str == "frame" && want(f)) return f;
+    }
+    return Json{};
+  }
+};
+
+struct DriveServer {
+  SessionView v;
+  RecordingSink sink;
+  std::optional<teleop::monitor::Server> server;
+  std::thread net;
+  explicit DriveServer(bool with_sink) {
+    auto d = digest("master");
+    v.on_session(d);
+    teleop::monitor::ServerOptions o;
+    o.listen_port = 0;
+    o.rate_hz = 100;
+    o.backfill_s = 0;
+    o.handle_signals = false;
+    server.emplace(o, v, nullptr, nullptr, with_sink ? &sink : nullptr);
+    net = std::thread([this] { server->run(); });
+  }
+  ~DriveServer() {
+    server->stop();
+    net.join();
+  }
+};
+
+const std::string kDriveMsg = R"({"drive":{"q_ref":[0.25,-0.5],"engaged":true,"stop":false}})";
+
+TEST(MonitorServer, WithoutDriveEveryMessageIsIgnoredAndCounted) {
+  DriveServer s(false);
+  try {
+    WsClient c(s.server->port());
+    for (int k = 0; k < 3; ++k) c.send(kDriveMsg);
+    c.send("not json at all");
+    const Json f = c.until([](const Json& fr) { return fr["drive"]["ignored"].num() >= 4; });
+    ASSERT_EQ(f.type, Json::Type::kObject) << "never counted";
+    EXPECT_FALSE(f["drive"]["enabled"].b);
+    EXPECT_FALSE(f["drive"]["driving"].b);
+    EXPECT_EQ(f["drive"]["ignored"].num(), 4);
+    EXPECT_EQ(f["drive"]["accepted"].num(), 0);
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << e.what();
+  }
+  EXPECT_EQ(s.sink.count(), 0u);
+}
+
+TEST(MonitorServer, OneDriverAtATimeMalformedCountedReleasedOnClose) {
+  DriveServer s(true);
+  try {
+    WsClient a(s.server->port()), b(s.server->port());
+    a.send(kDriveMsg);
+    Json fa = a.until([](const Json& fr) { return fr["drive"]["driving"].b; });
+    ASSERT_EQ(fa.type, Json::Type::kObject) << "a never became the driver";
+    EXPECT_TRUE(fa["drive"]["enabled"].b);
+    EXPECT_EQ(fa["drive"]["message"].str, "this page is driving");
+    EXPECT_EQ(fa["drive"]["published"].num(), 77);
+    ASSERT_EQ(s.sink.count(), 1u);
+    EXPECT_EQ(s.sink.back().q_ref[1], -0.5);
+    EXPECT_TRUE(s.sink.back().engaged);
+    // b is told, and its input refused.
+    b.send(R"({"drive":{"q_ref":[1,1],"engaged":true}})");
+    Json fb = b.until([](const Json& fr) { return fr["drive"]["refused"].num() >= 1; });
+    ASSERT_EQ(fb.type, Json::Type::kObject) << "b's input never refused";
+    EXPECT_FALSE(fb["drive"]["driving"].b);
+    EXPECT_TRUE(fb["drive"]["others"].b);
+    EXPECT_EQ(fb["drive"]["message"].str, "another page is driving");
+    EXPECT_EQ(s.sink.count(), 1u);
+    // Malformed messages from the driver: counted, not handed on, the server goes on.
+    for (const char* bad : {"{", R"({"drive":{"q_ref":[1]}})", R"({"drive":{"q_ref":[nan,1]}})",
+                            R"({"drive":{"q_ref":[5000,1]}})", "[[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]"}) {
+      a.send(bad);
+    }
+    a.send(R"({"drive":{"q_ref":[0.5,0.5],"stop":true}})");
+    fa = a.until([](const Json& fr) { return fr["drive"]["accepted"].num() >= 2; });
+    ASSERT_EQ(fa.type, Json::Type::kObject);
+    EXPECT_EQ(fa["drive"]["invalid"].num(), 5);
+    EXPECT_TRUE(fa["drive"]["driving"].b);
+    ASSERT_EQ(s.sink.count(), 2u);
+    EXPECT_TRUE(s.sink.back().stop);
+    EXPECT_FALSE(s.sink.back().engaged);
+    // The driver's page goes: released; b may drive now.
+    a.ws.next_layer().close();
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (s.sink.releases == 0 && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    EXPECT_EQ(s.sink.releases, 1);
+    fb = b.until([](const Json& fr) { return !fr["drive"]["others"].b; });
+    ASSERT_EQ(fb.type, Json::Type::kObject);
+    EXPECT_EQ(fb["drive"]["message"].str, "nobody is driving");
+    b.send(R"({"drive":{"q_ref":[1,1],"engaged":true}})");
+    fb = b.until([](const Json& fr) { return fr["drive"]["driving"].b; });
+    ASSERT_EQ(fb.type, Json::Type::kObject) << "b never took over";
+    EXPECT_EQ(s.sink.count(), 3u);
+    EXPECT_EQ(s.sink.back().q_ref[0], 1.0);
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << e.what();
+  }
+}
+
+TEST(MonitorServer, ASilentDriverGivesWay) {
+  DriveServer s(true);
+  try {
+    WsClient a(s.server->port()), b(s.server->port());
+    a.send(kDriveMsg);
+    ASSERT_EQ(a.until([](const Json& fr) { return fr["drive"]["driving"].b; }).type,
+              Json::Type::kObject);
+    // a stays connected but sends nothing (its panel closed): after kDriverTakeoverS, b drives.
+    const auto t0 = std::chrono::steady_clock::now();
+    Json fb;
+    while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5)) {
+      b.send(kDriveMsg);
+      fb = b.until([](const Json&) { return true; });
+      if (fb["drive"]["driving"].b) break;
+    }
+    EXPECT_TRUE(fb["drive"]["driving"].b);
+    EXPECT_GE(std::chrono::steady_clock::now() - t0,
+              std::chrono::milliseconds(static_cast<int>(teleop::monitor::kDriverTakeoverS * 900)));
+    EXPECT_EQ(s.sink.releases, 0);  // handed over, never let go
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << e.what();
+  }
+}
+
+TEST(MonitorPage, HasTheDrivePanelsHooks) {
+  const std::string& p = teleop::monitor::page_html();
+  for (const char* id : {"id=\"drive\"", "id=\"drive-engage\"", "id=\"drive-stop\"",
+                         "id=\"drive-release\"", "id=\"drive-sliders\"", "id=\"drive-state\"",
+                         "id=\"drive-latency\"", "window.teleopDrive", "getGamepads"}) {
+    EXPECT_NE(p.find(id), std::string::npos) << id;
+  }
 }
 
 TEST(MonitorPage, IsSelfContainedAndHasTheHook) {

@@ -6,6 +6,7 @@
 // the DDS listener threads only feed the SessionView.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -18,6 +19,10 @@
 #include "teleop/monitor/view.hpp"
 
 namespace teleop::monitor {
+
+/// A driving page silent this long loses the drive to the next page that sends [s] (a tab left
+/// open with its panel closed must not keep everyone else out).
+inline constexpr double kDriverTakeoverS = 1.0;
 
 struct ServerOptions {
   std::string listen_host = "127.0.0.1";
@@ -51,6 +56,39 @@ class FoxgloveFeed {
   virtual std::vector<foxglove::Message> latched(std::uint32_t /*channel_id*/) const { return {}; }
 };
 
+/// One drive message from the driving page (docs/monitor.md "Driving the master"), checked:
+/// dof the session's, finite, |q_ref| <= kMaxAbsDriveQ.
+struct DriveInput {
+  std::uint32_t dof = 0;
+  std::array<double, transport::kMaxJoints> q_ref{};
+  bool engaged = false, stop = false;
+  std::int64_t t_mono_ns = 0;  ///< when the server took it (CLOCK_MONOTONIC)
+};
+inline constexpr double kMaxAbsDriveQ = 1e3;
+
+/// Where the driving page's input goes (teleop-monitor --drive: a console writer). Called on the
+/// network thread only, so implementations hand the input on without blocking.
+class DriveSink {
+ public:
+  virtual ~DriveSink() = default;
+  /// Each valid message of the driving page.
+  virtual void on_input(const DriveInput& in) = 0;
+  /// The driving page has gone (its WebSocket closed, or the server stops): publish no more.
+  virtual void on_release() = 0;
+  /// Inputs published so far (shown in the frame).
+  virtual std::uint64_t published() const { return 0; }
+};
+
+/// What a page's text message on /ws is, as the server reads it (exposed for tests).
+struct DriveParse {
+  enum class Kind { kDrive, kInvalid } kind = Kind::kInvalid;
+  DriveInput input;
+  std::string error;  ///< kInvalid: why
+};
+/// Parses `{"drive":{"q_ref":[...],"engaged":B,"stop":B}}` for a session of `dof` joints; never
+/// throws. engaged and stop default to false; other keys are ignored.
+DriveParse parse_drive(const std::string& text, std::uint32_t dof);
+
 class Server {
  public:
   /// Binds the listening socket; throws std::runtime_error ("cannot listen on HOST:PORT: why").
@@ -58,8 +96,12 @@ class Server {
   /// `foxglove` feed an upgrade offering foxglove.websocket.v1 is an ordinary one (/ws only).
   /// Each Foxglove client has a queue of foxglove_queue messages: when full, the oldest is
   /// dropped and counted. `foxglove` must outlive the server.
+  /// With a `drive` sink (teleop-monitor --drive) the first page that sends a valid drive message
+  /// on /ws becomes the driver and its messages go to the sink; others' are refused (counted)
+  /// until the driver's WebSocket closes or it has sent nothing for kDriverTakeoverS. Without
+  /// one every message a page sends is ignored (counted). `drive` must outlive the server.
   Server(const ServerOptions& options, SessionView& view, std::function<FrameExtras()> extras,
-         FoxgloveFeed* foxglove = nullptr);
+         FoxgloveFeed* foxglove = nullptr, DriveSink* drive = nullptr);
   ~Server();
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;

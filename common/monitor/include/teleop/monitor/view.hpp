@@ -34,6 +34,19 @@ struct ViewOptions {
   std::int64_t default_period_ns = 1'000'000;
 };
 
+/// The drive panel's state as the server knows it (teleop-monitor --drive, docs/monitor.md
+/// "Driving the master"): the same for every client but `driving`, which the server sets per
+/// client (drive_json()).
+struct DriveStatus {
+  bool enabled = false;          ///< --drive: the server takes page input
+  bool driver = false;           ///< some page is the driver now
+  std::uint64_t published = 0;   ///< inputs the console writer published so far
+  std::uint64_t accepted = 0;    ///< drive messages from the driver handed on
+  std::uint64_t ignored = 0;     ///< messages not taken because drive is off
+  std::uint64_t invalid = 0;     ///< malformed: not JSON, wrong dof, not finite, |q| > 1e3, ...
+  std::uint64_t refused = 0;     ///< valid, but from a page other than the driver
+};
+
 /// Outside facts for one frame (the network thread's, not the view's).
 struct FrameExtras {
   std::array<transport::ObserverHealth, 2> health{};  ///< master, slave
@@ -41,7 +54,13 @@ struct FrameExtras {
   std::uint64_t dropped = 0;                          ///< frames dropped for slow clients so far
   int foxglove_clients = 0;                           ///< Foxglove-protocol clients connected
   std::uint64_t foxglove_dropped = 0;  ///< messages dropped for slow Foxglove clients so far
+  DriveStatus drive;
 };
+
+/// The frame's "drive" object for one client: `driving` true for the driving page's copy.
+/// frame() ends with drive_json(extras.drive, false), so the server makes the driver's copy by
+/// replacing that tail.
+std::string drive_json(const DriveStatus& d, bool driving);
 
 /// Thread-safe: on_state / on_session from the DDS threads, frame() from the network thread.
 class SessionView final : public transport::ObserverSink {
@@ -59,6 +78,10 @@ class SessionView final : public transport::ObserverSink {
 
   /// Samples refused so far (not finite, wrong DOF, absurd magnitude or time).
   std::uint64_t rejected() const;
+
+  /// The joints a drive input must have: the master's digest's dof, else its newest sample's;
+  /// 0 while neither is known (no input is valid then).
+  std::uint32_t drive_dof() const;
 
   /// Every accepted sample since the last take_samples(), per side in arrival order, and the
   /// newest digests: what the monitor passes on to Foxglove clients.
@@ -107,6 +130,12 @@ class SessionView final : public transport::ObserverSink {
   };
   std::deque<Echo> slave_echoes_;
   std::int64_t last_master_echo_ns_ = 0;
+  // Input -> master latency (docs/monitor.md "Driving the master"): one figure per operator input
+  // the master took up (its op_echo_t_send_ns changed), the last kLatencyKeep for the median.
+  static constexpr std::size_t kLatencyKeep = 101;
+  std::int64_t last_op_echo_ns_ = 0;
+  std::deque<double> op_latency_ms_;
+  std::uint64_t op_latency_n_ = 0;
   std::uint64_t frames_ = 0, rejected_ = 0;
   // Kept for take_samples(): a deque each, bounded by keep_cap_.
   std::array<std::deque<transport::StateSample>, 2> kept_;
