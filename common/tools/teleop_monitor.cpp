@@ -266,9 +266,10 @@ int serve(const Args& a) {
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "teleop-monitor: a read-only DDS participant on a running teleop session that serves a\n"
-      "live page (GET /) and a WebSocket stream of JSON frames (/ws; newest frame: /frame.json),\n"
-      "and the recording's channels to Foxglove or Lichtblick (Foxglove WebSocket, same port).\n"
+      "teleop-monitor: a DDS participant on a running teleop session (read-only unless --drive)\n"
+      "that serves a live page (GET /) and a WebSocket stream of JSON frames (/ws; newest frame:\n"
+      "/frame.json), and the recording's channels to Foxglove or Lichtblick (Foxglove WebSocket,\n"
+      "same port).\n"
       "Without --drive it only subscribes and cannot affect the pair. With --drive the page's\n"
       "drive panel is the operator's console: its joint reference, engage and emergency stop\n"
       "go to the master on teleop_operator at 100 Hz while the page keeps sending (a page that\n"

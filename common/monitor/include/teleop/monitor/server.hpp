@@ -2,8 +2,10 @@
 // the newest frame, /ws a WebSocket that first sends the last backfill_s of frames in one message
 // and then streams one JSON frame per display tick. A WebSocket upgrade on any path that offers
 // the subprotocol foxglove.websocket.v1 gets the Foxglove protocol instead (foxglove.hpp): the
-// FoxgloveFeed's channels and, each display tick, its new messages. One thread runs it (run());
-// the DDS listener threads only feed the SessionView.
+// FoxgloveFeed's channels and, each display tick, its new messages. What a /ws client sends is
+// ignored (counted) unless the server has a DriveSink (teleop-monitor --drive): then the driving
+// page's drive messages go to it (docs/monitor.md "Driving the master"). One thread runs it
+// (run()); the DDS listener threads only feed the SessionView.
 #pragma once
 
 #include <array>
