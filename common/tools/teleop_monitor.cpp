@@ -18,9 +18,9 @@
 #include <filesystem>
 #include <memory>
 #include <mutex>
-#include <thread>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "teleop/cli/cli.hpp"
@@ -247,11 +247,11 @@ int serve(const Args& a) {
   if (!a.quiet) {
     std::string peers;
     for (const std::string& p : a.oo.peers) peers += (peers.empty() ? "" : ",") + p;
-    log::info(kProg, "http://%s:%u/ (WebSocket /ws%s), DDS domain %d, peers %s%s",
-              a.so.listen_host.c_str(), static_cast<unsigned>(server.port()),
-              feed ? "; Foxglove WebSocket on the same port" : "", a.oo.domain, peers.c_str(),
-              drive ? "; drive panel on: the page's input goes to the master (teleop_operator)"
-                    : "");
+    log::info(
+        kProg, "http://%s:%u/ (WebSocket /ws%s), DDS domain %d, peers %s%s",
+        a.so.listen_host.c_str(), static_cast<unsigned>(server.port()),
+        feed ? "; Foxglove WebSocket on the same port" : "", a.oo.domain, peers.c_str(),
+        drive ? "; drive panel on: the page's input goes to the master (teleop_operator)" : "");
   }
   const int sig = server.run();
   if (!a.quiet)

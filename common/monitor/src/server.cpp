@@ -336,8 +336,10 @@ int nesting(const std::string& text) {
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (in_string) {
-      if (c == '\\') ++i;
-      else if (c == '"') in_string = false;
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
     } else if (c == '"') {
       in_string = true;
     } else if (c == '[' || c == '{') {
@@ -401,8 +403,8 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   std::function<FrameExtras()> extras;
   FoxgloveFeed* feed;
   DriveSink* drive;
-  DriveStatus drive_status;          // the counts; `driver` and `published` set each tick
-  std::weak_ptr<WsSession> driver;   // the driving page, while it is connected
+  DriveStatus drive_status;         // the counts; `driver` and `published` set each tick
+  std::weak_ptr<WsSession> driver;  // the driving page, while it is connected
   std::shared_ptr<const std::vector<foxglove::Channel>> fox_channels;  // the feed's, copied
   std::string session_id;  // serverInfo's: this server's start (CLOCK_REALTIME ns)
   net::io_context ioc{1};
@@ -456,8 +458,7 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
     std::shared_ptr<WsSession> d = driver.lock();
     if (d && !d->is_open()) d.reset();
     // The first page that sends drives; a driver silent for kDriverTakeoverS gives way.
-    if (d && d != c &&
-        1e-9 * static_cast<double>(now - d->last_input_ns) > kDriverTakeoverS) {
+    if (d && d != c && 1e-9 * static_cast<double>(now - d->last_input_ns) > kDriverTakeoverS) {
       d.reset();
     }
     if (d && d != c) {

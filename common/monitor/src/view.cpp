@@ -150,10 +150,10 @@ std::string drive_json(const DriveStatus& d, bool driving) {
   o.boolean("enabled", d.enabled)
       .boolean("driving", driving)
       .boolean("others", d.driver && !driving)
-      .str("message", !d.enabled  ? "drive is off (teleop-monitor --drive enables it)"
-                      : driving   ? "this page is driving"
-                      : d.driver  ? "another page is driving"
-                                  : "nobody is driving")
+      .str("message", !d.enabled ? "drive is off (teleop-monitor --drive enables it)"
+                      : driving  ? "this page is driving"
+                      : d.driver ? "another page is driving"
+                                 : "nobody is driving")
       .uinteger("published", d.published)
       .uinteger("accepted", d.accepted)
       .uinteger("ignored", d.ignored)
@@ -336,15 +336,18 @@ struct SessionView::FrameBuilder {
       op.boolean("engaged", engaged)
           .boolean("stopped", stopped)
           .boolean("stale", stale)
-          .str("state", stopped ? "STOPPED" : stale ? "input stale" : engaged ? "engaged"
-                                                                                : "disengaged");
+          .str("state", stopped   ? "STOPPED"
+                        : stale   ? "input stale"
+                        : engaged ? "engaged"
+                                  : "disengaged");
     } else {
       for (const char* key : {"engaged", "stopped", "stale", "state"}) op.raw(key, "null");
     }
     if (!v.op_latency_ms_.empty()) {
       std::vector<double> sorted(v.op_latency_ms_.begin(), v.op_latency_ms_.end());
       std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-      op.num("latency_ms", v.op_latency_ms_.back()).num("latency_p50_ms", sorted[sorted.size() / 2]);
+      op.num("latency_ms", v.op_latency_ms_.back())
+          .num("latency_p50_ms", sorted[sorted.size() / 2]);
     } else {
       op.raw("latency_ms", "null").raw("latency_p50_ms", "null");
     }

@@ -7,10 +7,10 @@
 // messages counted, the driver's release when its socket closes.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -417,7 +417,8 @@ TEST(MonitorFrame, TauExtAndTheOperatorsState) {
   };
   EXPECT_EQ(state_of(0)["state"].str, "disengaged");
   EXPECT_EQ(state_of(teleop::transport::kFlagInputStale)["state"].str, "input stale");
-  const Json op = state_of(teleop::transport::kFlagEmergencyStop | teleop::transport::kFlagInputStale);
+  const Json op =
+      state_of(teleop::transport::kFlagEmergencyStop | teleop::transport::kFlagInputStale);
   EXPECT_EQ(op["state"].str, "STOPPED");  // a latched stop says so first
   EXPECT_TRUE(op["stopped"].b);
   EXPECT_TRUE(op["stale"].b);
@@ -463,14 +464,13 @@ TEST(MonitorDrive, ParsesAndChecksTheMessage) {
   EXPECT_TRUE(ok(R"({"drive":{"q_ref":[1000,-1000]}})"));
   for (const char* bad : {
            "", "hello", "{", "[]", "null", "{\"drive\":1}", "{\"drive\":{}}",
-           R"({"drive":{"q_ref":[1]}})",          // dof 1 for a 2-joint session
-           R"({"drive":{"q_ref":[1,2,3]}})",      // dof 3
-           R"({"drive":{"q_ref":[nan,0]}})",      // not finite (strtod reads it)
-           R"({"drive":{"q_ref":[1e999,0]}})",    // inf
-           R"({"drive":{"q_ref":[1000.5,0]}})",   // beyond 1e3 rad
-           R"({"drive":{"q_ref":["1",0]}})",      // not a number
-           R"({"drive":{"q_ref":[1,0],"engaged":1}})",
-           R"({"drive":{"q_ref":[1,0]}} trailing)",
+           R"({"drive":{"q_ref":[1]}})",         // dof 1 for a 2-joint session
+           R"({"drive":{"q_ref":[1,2,3]}})",     // dof 3
+           R"({"drive":{"q_ref":[nan,0]}})",     // not finite (strtod reads it)
+           R"({"drive":{"q_ref":[1e999,0]}})",   // inf
+           R"({"drive":{"q_ref":[1000.5,0]}})",  // beyond 1e3 rad
+           R"({"drive":{"q_ref":["1",0]}})",     // not a number
+           R"({"drive":{"q_ref":[1,0],"engaged":1}})", R"({"drive":{"q_ref":[1,0]}} trailing)",
            R"({"drive":{"q_ref":[[[[[[1]]]]],0]}})",  // nested too deeply
        }) {
     EXPECT_FALSE(ok(bad)) << bad;
@@ -590,8 +590,9 @@ TEST(MonitorServer, OneDriverAtATimeMalformedCountedReleasedOnClose) {
     EXPECT_EQ(fb["drive"]["message"].str, "another page is driving");
     EXPECT_EQ(s.sink.count(), 1u);
     // Malformed messages from the driver: counted, not handed on, the server goes on.
-    for (const char* bad : {"{", R"({"drive":{"q_ref":[1]}})", R"({"drive":{"q_ref":[nan,1]}})",
-                            R"({"drive":{"q_ref":[5000,1]}})", "[[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]"}) {
+    for (const char* bad :
+         {"{", R"({"drive":{"q_ref":[1]}})", R"({"drive":{"q_ref":[nan,1]}})",
+          R"({"drive":{"q_ref":[5000,1]}})", "[[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]"}) {
       a.send(bad);
     }
     a.send(R"({"drive":{"q_ref":[0.5,0.5],"stop":true}})");

@@ -38,13 +38,13 @@ struct ViewOptions {
 /// "Driving the master"): the same for every client but `driving`, which the server sets per
 /// client (drive_json()).
 struct DriveStatus {
-  bool enabled = false;          ///< --drive: the server takes page input
-  bool driver = false;           ///< some page is the driver now
-  std::uint64_t published = 0;   ///< inputs the console writer published so far
-  std::uint64_t accepted = 0;    ///< drive messages from the driver handed on
-  std::uint64_t ignored = 0;     ///< messages not taken because drive is off
-  std::uint64_t invalid = 0;     ///< malformed: not JSON, wrong dof, not finite, |q| > 1e3, ...
-  std::uint64_t refused = 0;     ///< valid, but from a page other than the driver
+  bool enabled = false;         ///< --drive: the server takes page input
+  bool driver = false;          ///< some page is the driver now
+  std::uint64_t published = 0;  ///< inputs the console writer published so far
+  std::uint64_t accepted = 0;   ///< drive messages from the driver handed on
+  std::uint64_t ignored = 0;    ///< messages not taken because drive is off
+  std::uint64_t invalid = 0;    ///< malformed: not JSON, wrong dof, not finite, |q| > 1e3, ...
+  std::uint64_t refused = 0;    ///< valid, but from a page other than the driver
 };
 
 /// Outside facts for one frame (the network thread's, not the view's).
