@@ -20,16 +20,18 @@ namespace {
 
 struct Queues {
   Mailbox<transport::StateSample> inbox;
+  Mailbox<transport::OperatorSample> console;
   SpscRing<transport::StateSample> pub_q{64};
   SpscRing<TickRecord> log_q{64};
   sem_t sem;
   Queues() { sem_init(&sem, 0, 0); }
   ~Queues() { sem_destroy(&sem); }
-  TickQueues io() { return {&inbox, &pub_q, &sem, &log_q}; }
+  TickQueues io() { return {&inbox, &pub_q, &sem, &log_q, &console}; }
 };
 
 struct Seen {
   int holds = 0, limited = 0, faults = 0, published = 0, nonfinite_published = 0;
+  int coupled = 0, stopped = 0;  // steps with the console's coupling acting, its stop latched
 };
 
 // 3000 ticks with samples now and then (as the DDS listener writes them), a gap of 0.8 s (a
@@ -70,9 +72,23 @@ Seen run_ticks(const char* file, bool master, std::int64_t nan_from = 1 << 30,
       remote.delay_est_ns = 50'000'000;
       qs.inbox.write(remote);
     }
+    // A console at 100 Hz (read only by a master whose scenario has one): engaged, silent from
+    // 0.6 s to 0.8 s (stale), the stop from 2.0 s, released at 2.1 s, engaged again at 2.2 s.
+    if (k % 10 == 0 && (k < 600 || k >= 800)) {
+      transport::OperatorSample op;
+      op.seq = static_cast<std::uint64_t>(k);
+      op.dof = N;
+      op.q_ref[0] = 0.3 * std::sin(0.002 * static_cast<double>(k));
+      const bool stop = k >= 2000 && k < 2100, engaged = k < 2000 || k >= 2200;
+      op.flags = (engaged ? transport::kInputEngaged : 0u) | (stop ? transport::kInputStop : 0u);
+      op.t_recv_mono_ns = now_ns;
+      qs.console.write(op);
+    }
     seen.faults += tick.update(k, now_ns - 20'000, now_ns, k == 2500) == TickStatus::kFault;
     seen.holds += tick.last().rec.mode == 1;
     seen.limited |= static_cast<int>(tick.last().rec.limits);
+    seen.coupled += (static_cast<int>(tick.last().rec.op_flags) & 16) != 0;
+    seen.stopped += (tick.out().flags & transport::kFlagEmergencyStop) != 0;
     while (qs.pub_q.pop(&popped, 1) == 1) {  // the other threads' side: keep the queues free
       ++seen.published;
       for (int j = 0; j < N; ++j)
@@ -111,6 +127,15 @@ TEST(SideTickNoAllocation, WithOperatorAndContact) {
   tick_allocates_nothing<2>("case2_human_operator.pbtxt", true);
   tick_allocates_nothing<2>("case3_environment_contact.pbtxt", false);  // passive contact 2-8 s
   tick_allocates_nothing<3>("experiment_3dof.pbtxt", true);
+}
+
+// A master reading a console: the coupling, the fade on stale input and the emergency stop run
+// in the tick without allocating.
+TEST(SideTickNoAllocation, WithAConsole) {
+  const Seen seen = run_ticks<2>("drive.pbtxt", true);
+  EXPECT_GT(seen.coupled, 1000);
+  EXPECT_GT(seen.stopped, 100);
+  EXPECT_EQ(seen.faults, 0);
 }
 
 TEST(SideTickNoAllocation, EveryLaw) {
