@@ -84,7 +84,7 @@ target_sources(test_core PRIVATE core/test_csv.cpp)
 # control/test_bounds.cpp tests the offline bounds of common/analysis.
 target_link_libraries(test_control PRIVATE teleop::analysis)
 teleop_add_gtest(test_scenario_external LABEL unit
-  SOURCES scenario/test_external.cpp
+  SOURCES scenario/test_external.cpp scenario/test_console.cpp
   LIBS teleop::scenario teleop::config teleop::dynamics)
 # docs/scenario.md against the schema's descriptor: a row for every field, no row for a field the
 # schema does not have, the schema's defaults (the generated scenario.pb.h is teleop_config's).
