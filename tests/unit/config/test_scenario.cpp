@@ -383,3 +383,24 @@ TEST(Controller, ParseNames) {
 
 }  // namespace
 }  // namespace teleop::config
+
+namespace teleop::config {
+namespace {
+// operator.console: present turns the coupling on; every gain is checked, all problems at once.
+TEST(Scenario, TheConsoleBlockIsValidated) {
+  const Scenario none = parse_scenario(compose("", "", ""), "x");
+  EXPECT_FALSE(none.op.console.enabled);
+  const Scenario on = parse_scenario(compose("", "", "operator { console { } }"), "x");
+  EXPECT_TRUE(on.op.console.enabled);
+  EXPECT_DOUBLE_EQ(on.op.console.stiffness_nm_rad, 30.0);
+  EXPECT_DOUBLE_EQ(on.op.console.ramp_s, 0.05);
+  const std::string e = error_text(compose(
+      "", "",
+      "operator { console { stiffness_nm_rad: -1 damping_nms_rad: nan stale_after_s: 0 "
+      "ramp_s: 2 } }"));
+  for (const char* f : {"operator.console.stiffness_nm_rad = -1", "operator.console.damping_nms_rad",
+                        "operator.console.stale_after_s = 0", "operator.console.ramp_s = 2"})
+    EXPECT_NE(e.find(f), std::string::npos) << f << " in: " << e;
+}
+}  // namespace
+}  // namespace teleop::config
