@@ -21,3 +21,9 @@ target_link_libraries(test_security PRIVATE teleop::transport teleop::idl teleop
                                             GTest::gtest_main teleop::warnings)
 gtest_discover_tests(test_security DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS integration TIMEOUT 60 RUN_SERIAL TRUE)
+
+# The operator's path: a console's inputs to the master's console reader, the pinning, the counts.
+add_executable(test_console test_console.cpp)
+target_link_libraries(test_console PRIVATE teleop::transport teleop::test_support fastrtps
+                                           GTest::gtest_main teleop::warnings)
+gtest_discover_tests(test_console DISCOVERY_MODE PRE_TEST PROPERTIES LABELS integration TIMEOUT 60)
