@@ -139,10 +139,28 @@ TEST(Case3, BoundedThroughBothContactsAndAftcBeatsFtc) {
 TEST(Experiment3Dof, SlaveFollowsTheOperatedMaster) {
   const Json a = simulate("experiment_3dof.pbtxt", "aftc", "exp3-aftc");
   EXPECT_TRUE(a["bounded"].b);
-  // max_error_late_rad (t >= 10 s): 0.1172 rad (seeds 1..10: 0.1097 .. 0.1362); bound 0.2 (1.7x,
-  // 1.5x the worst seed).
-  std::printf("3-DOF aftc: max_error_late %.4f rad (bound 0.2)\n", a["max_error_late_rad"].num());
-  EXPECT_LT(a["max_error_late_rad"].num(), 0.2);
+  // With the master device's gravity compensation and the slave's gravity_ff (docs/results.md):
+  // late RMS 0.0492 rad (seeds 1, 3, 5, 7, 9: 0.0487 .. 0.0518), max 0.0805 (0.0751 .. 0.0874).
+  // Without them: RMS 0.0837, max 0.1172 (the master hangs; the slave's weight held through e);
+  // with the master's compensation only: RMS 0.158. Bounds 0.07 (1.35x the worst seed) and 0.12.
+  std::printf("3-DOF aftc: rms_error_late %.4f rad (bound 0.07), max_error_late %.4f rad "
+              "(bound 0.12)\n",
+              a["rms_error_late_rad"].num(), a["max_error_late_rad"].num());
+  EXPECT_LT(a["rms_error_late_rad"].num(), 0.07);
+  EXPECT_LT(a["max_error_late_rad"].num(), 0.12);
+  // The hand moves the master: from 10 s on, joint 1's mean is -0.26 rad (seeds: -0.29 .. -0.24)
+  // under a reference around +0.34; it hung at -1.20 without the compensation, at -0.97 with the
+  // master's only. Bound -0.6.
+  double sum = 0.0;
+  int n = 0;
+  for (const std::vector<double>& row : csv_columns("exp3-aftc", "q_m_1")) {
+    if (row[0] < 10.0) continue;
+    sum += row[1];
+    ++n;
+  }
+  ASSERT_GT(n, 0);
+  std::printf("3-DOF aftc: late mean q_m_1 %.3f rad (bound > -0.6)\n", sum / n);
+  EXPECT_GT(sum / n, -0.6);
 }
 
 TEST(Determinism, SameScenarioAndSeedGiveIdenticalBytes) {

@@ -273,6 +273,11 @@ SideConfig to_side(const pb::Scenario& s, bool master, int dof, Problems& pr) {
   pr.merge(wave, path + ".wave");
   side.tdpa.validate(tdpa);
   pr.merge(tdpa, path + ".tdpa");
+  side.device_gravity_compensation = in.device_gravity_compensation();
+  if (!master && side.device_gravity_compensation) {
+    pr.add(path + ".device_gravity_compensation", "true",
+           "must be false: only the master device compensates its own gravity");
+  }
   return side;
 }
 

@@ -12,9 +12,15 @@ void SideStep<N>::configure(const config::Scenario& sc, Side side) {
   h_ = sc.simulation.step_s;
   const config::SideConfig& own = config::side_config(sc, side);
   const control::LawParams laws{own.aftc, own.ftc, own.pd, own.wave, own.tdpa};
-  ctrl_.configure(sc.controller, laws, arm_params<N>(own.nominal), side, h_,
-                  scenario::to_vec<N>(own.q0_rad));
-  sup_.configure(config::safety_for(sc, side), own.limits, arm_params<N>(own.nominal), side, h_);
+  // master.device_gravity_compensation: the device carries its own weight (g0 of the nominal
+  // model, added in step()); the law and the hold then see the arm without gravity.
+  device_arm_ = own.device_gravity_compensation
+                    ? std::optional<dynamics::PlanarArm<N>>(arm_params<N>(own.nominal))
+                    : std::nullopt;
+  dynamics::ArmParams<N> law_arm = arm_params<N>(own.nominal);
+  if (device_arm_) law_arm.gravity_mps2 = 0.0;
+  ctrl_.configure(sc.controller, laws, law_arm, side, h_, scenario::to_vec<N>(own.q0_rad));
+  sup_.configure(config::safety_for(sc, side), own.limits, law_arm, side, h_);
   plant_ = dynamics::Plant<N>(arm_params<N>(own.plant), scenario::disturbance<N>(own),
                               scenario::integrator(sc.simulation.integrator));
   plant_.set_state(scenario::to_vec<N>(own.q0_rad), scenario::to_vec<N>(own.dq0_rad_s));
@@ -53,6 +59,7 @@ const Sample<N>& SideStep<N>::step(double t, const Sample<N>& remote, double age
   }
 
   if (side_ == Side::kMaster) {
+    if (device_arm_) tau_ += device_arm_->gravity(in_.q);  // the device's own; recorded in tau
     ext_ = op_.torque(t, plant_.q(), plant_.dq());
     plant_.step(t, h_, tau_ + ext_, dynamics::Contact{});
   } else {

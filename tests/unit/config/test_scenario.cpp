@@ -90,6 +90,15 @@ TEST(Scenario, ShippedFilesLoadWithTheSpecValues) {
   const Scenario e3 = load_scenario(kDir + "experiment_3dof.pbtxt");
   EXPECT_EQ(e3.dof, 3);
   EXPECT_EQ(e3.op.impedance.size(), 1u);
+  // The 3-DOF master device carries its own weight and the slave's AFTC compensates its own
+  // (docs/results.md); the paper's Cases keep neither.
+  EXPECT_TRUE(e3.master.device_gravity_compensation);
+  EXPECT_TRUE(e3.slave.aftc.gravity_ff);
+  for (const Scenario* c : {&c1, &c2, &c3}) {
+    EXPECT_FALSE(c->master.device_gravity_compensation);
+    EXPECT_FALSE(c->master.aftc.gravity_ff);
+    EXPECT_FALSE(c->slave.aftc.gravity_ff);
+  }
 }
 
 TEST(Scenario, DefaultsFillOmittedGainsAndNetwork) {
@@ -101,6 +110,10 @@ TEST(Scenario, DefaultsFillOmittedGainsAndNetwork) {
   EXPECT_DOUBLE_EQ(s.network.backward.link.delay.base_s, 0.3);  // the paper's backward channel
   EXPECT_DOUBLE_EQ(s.master.plant.gravity_mps2, 9.81);
   EXPECT_EQ(s.master.dq0_rad_s, std::vector<double>({0.0, 0.0}));
+  EXPECT_FALSE(s.master.device_gravity_compensation);  // off: the paper's Cases
+  EXPECT_FALSE(s.slave.device_gravity_compensation);
+  EXPECT_TRUE(parse_scenario(compose("device_gravity_compensation: true", "", ""), "on")
+                  .master.device_gravity_compensation);
 }
 
 TEST(Scenario, SharedNoiseCopiesTheSeed) {
@@ -265,6 +278,8 @@ TEST(ScenarioErrors, EachConstraintOfSection12) {
   const std::string sn = "nominal { mass_kg: [1.0, 1.0] length_m: [1.0, 2.0] }";
   const std::vector<Case> cases = {
       {"aftc { p3: 1.0 }", "", "", "", "", "master.aftc.p3 = 1: must be in (0, 1)"},
+      {"", "device_gravity_compensation: true", "", "", "",
+       "slave.device_gravity_compensation = true: must be false"},
       {"aftc { p3: 0 }", "", "", "", "", "master.aftc.p3 = 0: must be in (0, 1)"},
       {"aftc { p4: 1.0 }", "", "", "", "", "master.aftc.p4 = 1: must be > 1"},
       {"", "aftc { k1: 1.0 p1: 1.0 }", "", "", "", "slave.aftc.k1*p1 = 1: must be < 1"},

@@ -43,6 +43,9 @@ struct SideConfig {
   control::WaveParams wave;
   control::TdpaParams tdpa;
   control::LimitParams limits;  ///< enforced after the controller; empty lists = off
+  /// The master device's own gravity compensation: g0(q) of `nominal` added to the torque that
+  /// acts; the law and the safe hold then see the master without gravity. Master only.
+  bool device_gravity_compensation = false;
 };
 
 /// A time window [t_start_s, t_end_s]; with `window_time` its sinusoids see t - t_start_s.

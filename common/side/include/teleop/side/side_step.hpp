@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/control/side_controller.hpp"
@@ -62,6 +63,7 @@ class SideStep {
   control::Supervisor<N> sup_;
   dynamics::Plant<N> plant_;
   scenario::Operator<N> op_;
+  std::optional<dynamics::PlanarArm<N>> device_arm_;  ///< master.device_gravity_compensation
   scenario::Environment<N> env_;
   Sample<N> initial_;
   control::ControllerInput<N> in_;
