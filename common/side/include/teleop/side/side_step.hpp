@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/control/side_controller.hpp"
@@ -73,6 +74,7 @@ class SideStep {
   scenario::Operator<N> op_;
   scenario::Coupling<N> coupling_;
   scenario::ConsoleInput<N> console_in_;
+  std::optional<dynamics::PlanarArm<N>> device_arm_;  ///< master.device_gravity_compensation
   scenario::Environment<N> env_;
   Sample<N> initial_;
   control::ControllerInput<N> in_;
