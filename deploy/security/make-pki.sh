@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # DDS-Security credentials for teleop: an identity CA, a permissions CA, one identity per side
-# (master, slave), and the governance and permissions documents signed by the permissions CA
+# (master, slave) and per tool (monitor: read-only; operator: the console that drives the
+# master), and the governance and permissions documents signed by the permissions CA
 # (S/MIME, as Fast DDS's builtin Access-Permissions plugin reads them). openssl only.
 #
 #   deploy/security/make-pki.sh OUT_DIR [--domain N] [--days D]
@@ -23,13 +24,19 @@ Creates (or completes) DDS-Security credentials for teleop in OUT_DIR:
   master.pem, master.key              the master's identity (ECDSA prime256v1)
   slave.pem, slave.key                the slave's identity
   monitor.pem, monitor.key            teleop-monitor's identity (subscribes only)
+  operator.pem, operator.key          the operator's console (teleop-console, teleop-monitor
+                                       --drive): publishes teleop_operator only
   governance.xml  -> governance.smime  authentication required, join access control,
                                        discovery/liveliness/RTPS and teleop_* data ENCRYPTed
   permissions.xml -> permissions.smime master: publish teleop_master_state, teleop_session,
-                                       subscribe teleop_slave_state, teleop_session; slave the
-                                       reverse; monitor: subscribe all three, publish nothing;
-                                       default DENY
-  hosts/master/, hosts/slave/, hosts/monitor/
+                                       subscribe teleop_slave_state, teleop_session,
+                                       teleop_operator; slave: publish teleop_slave_state,
+                                       teleop_session, subscribe teleop_master_state,
+                                       teleop_session; monitor: subscribe the state topics and
+                                       teleop_session, publish nothing; operator: publish
+                                       teleop_operator, subscribe the state topics and
+                                       teleop_session; default DENY
+  hosts/master/, hosts/slave/, hosts/monitor/, hosts/operator/
                                       exactly the six files each host needs (copy one of
                                        these directories to the host; no CA key in them); their
                                        permissions.smime holds that identity's grant only
@@ -147,7 +154,7 @@ for i in "${!EXTRA_NAMES[@]}"; do
   [[ -n "${EXTRA_TOPICS[i]}" ]] || EXTRA_TOPICS[i]=$DEFAULT_TOPICS
   [[ "$n" =~ ^[A-Za-z0-9_-]+$ ]] || die "--extra-identity must be letters, digits, '_' or '-', got '$n'"
   case $n in
-    ca | permissions_ca | master | slave | monitor) die "--extra-identity '$n' is a reserved name" ;;
+    ca | permissions_ca | master | slave | monitor | operator) die "--extra-identity '$n' is a reserved name" ;;
   esac
   [[ "${EXTRA_TOPICS[$i]}" =~ ^[A-Za-z0-9_,*?-]+$ ]] ||
     die "the topics of --extra-identity $n must be a comma-separated list of topic names, got '${EXTRA_TOPICS[$i]}'"
@@ -234,7 +241,9 @@ make_identity slave
 # The grants: one file per identity (name, publish list, subscribe list), so that a later run
 # with another --extra-identity keeps the earlier ones.
 mkdir -p "$OUT/grants"
-printf 'publish teleop_master_state teleop_session\nsubscribe teleop_slave_state teleop_session\n' \
+# The master also reads the operator's console (teleop_operator, on a participant of its own with
+# the same identity: common/transport/src/console.cpp).
+printf 'publish teleop_master_state teleop_session\nsubscribe teleop_slave_state teleop_session teleop_operator\n' \
   >"$OUT/grants/master"
 printf 'publish teleop_slave_state teleop_session\nsubscribe teleop_master_state teleop_session\n' \
   >"$OUT/grants/slave"
@@ -242,6 +251,13 @@ printf 'publish teleop_slave_state teleop_session\nsubscribe teleop_master_state
 make_identity monitor
 printf 'publish\nsubscribe teleop_master_state teleop_slave_state teleop_session\n' \
   >"$OUT/grants/monitor"
+# The operator's console (teleop-console, teleop-monitor --drive): publishes its input on
+# teleop_operator and nothing else; reads the state topics and the session (it shows the master's
+# state and force). The monitor's identity may not drive: the master's reader refuses any other
+# writer on teleop_operator.
+make_identity operator
+printf 'publish teleop_operator\nsubscribe teleop_master_state teleop_slave_state teleop_session\n' \
+  >"$OUT/grants/operator"
 for i in "${!EXTRA_NAMES[@]}"; do
   n=${EXTRA_NAMES[$i]}
   make_identity "$n"

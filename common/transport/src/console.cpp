@@ -45,6 +45,22 @@ dds::Topic* operator_topic(dds::DomainParticipant* p) {
                  "create_topic (operator)");
 }
 
+// With DDS-Security, Fast DDS's local access control refuses the entity when the identity's grant
+// does not cover teleop_operator: say which identity and what make-pki.sh grants, rather than
+// only "create_datawriter failed".
+template <class T>
+T* require_allowed(T* entity, const char* what, const SecurityOptions& sec, const char* identity,
+                   const char* needed) {
+  if (entity || !sec.enabled) return require(entity, what);
+  const std::string id = sec.identity.empty() ? identity : sec.identity;
+  throw std::runtime_error(
+      std::string("DDS: ") + what + " failed: the permissions of identity '" + id + "' in " +
+      sec.dir + " do not allow " + needed + " " + kOperatorTopic +
+      " (deploy/security/make-pki.sh " +
+      "grants publishing it to the operator identity only, subscribing to the master; " +
+      "permissions made before it knew the topic need it run again: docs/security.md)");
+}
+
 void delete_participant(dds::DomainParticipant* p) {
   if (!p) return;
   p->delete_contained_entities();
@@ -74,9 +90,10 @@ ConsoleWriter::ConsoleWriter(const ConsoleOptions& options) : impl_(std::make_un
   m.participant = console_participant(options, "teleop-console", "operator");
   dds::Publisher* pub =
       require(m.participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT), "create_publisher");
-  m.writer = require(pub->create_datawriter(operator_topic(m.participant),
-                                            detail::state_writer_qos(0.0), &m),
-                     "create_datawriter (operator)");
+  m.writer = require_allowed(pub->create_datawriter(operator_topic(m.participant),
+                                                    detail::state_writer_qos(0.0), &m),
+                             "create_datawriter (operator)", options.security, "operator",
+                             "publishing");
 }
 
 ConsoleWriter::~ConsoleWriter() = default;
@@ -186,8 +203,9 @@ ConsoleReader::ConsoleReader(const ConsoleOptions& options, std::uint32_t dof,
   m.participant = console_participant(options, "teleop-master-console", "master");
   dds::Subscriber* sub =
       require(m.participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT), "create_subscriber");
-  require(sub->create_datareader(operator_topic(m.participant), detail::state_reader_qos(0.0), &m),
-          "create_datareader (operator)");
+  require_allowed(
+      sub->create_datareader(operator_topic(m.participant), detail::state_reader_qos(0.0), &m),
+      "create_datareader (operator)", options.security, "master", "subscribing to");
 }
 
 ConsoleReader::~ConsoleReader() = default;
