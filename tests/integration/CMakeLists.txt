@@ -21,3 +21,12 @@ target_link_libraries(test_security PRIVATE teleop::transport teleop::idl teleop
                                             GTest::gtest_main teleop::warnings)
 gtest_discover_tests(test_security DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS integration TIMEOUT 60 RUN_SERIAL TRUE)
+
+# DDS-Security on the operator's path (teleop_operator): the operator identity drives the
+# master's console reader, the monitor's and an unsecured console cannot. Its own credentials in
+# the build tree (make-pki.sh plus a forged permissions document).
+add_executable(test_console_security test_console_security.cpp)
+target_link_libraries(test_console_security PRIVATE teleop::transport teleop::idl teleop::test_support
+                                                    fastrtps GTest::gtest_main teleop::warnings)
+gtest_discover_tests(test_console_security DISCOVERY_MODE PRE_TEST
+  PROPERTIES LABELS integration TIMEOUT 60 RUN_SERIAL TRUE)
