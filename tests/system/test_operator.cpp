@@ -69,7 +69,7 @@ struct Stats {
   }
   std::string text(const char* unit, double scale) const {
     char b[128];
-    std::snprintf(b, sizeof b, "n %zu, min %.1f, median %.1f, max %.1f %s", v.size(),
+    std::snprintf(b, sizeof b, "n %zu, min %.3g, median %.3g, max %.3g %s", v.size(),
                   min() * scale, median() * scale, max() * scale, unit);
     return b;
   }
