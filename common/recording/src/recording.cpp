@@ -630,6 +630,17 @@ void Writer::write(const StepRecord& s) {
       w.external.set_t(s.t);
       w.external.set_side(to_string(side));
       fill(w.external.mutable_tau_ext(), r.tau_ext);
+      w.external.clear_op_in();
+      w.external.clear_q_ref();
+      if (std::isfinite(r.op_age)) {  // a console's input has arrived
+        fill(w.external.mutable_op_in(), r.op_in);
+        fill(w.external.mutable_q_ref(), r.q_ref);
+      }
+      const unsigned bits = std::isfinite(r.op_flags) ? static_cast<unsigned>(r.op_flags) : 0u;
+      w.external.set_fresh((bits & 1u) != 0);
+      w.external.set_engaged((bits & 2u) != 0);
+      w.external.set_stop((bits & 4u) != 0);
+      w.external.set_stop_latched((bits & 8u) != 0);
       w.put(so.external_ch, t_ns, w.external);
     }
 
