@@ -36,6 +36,19 @@ bool wait_for(Pred pred, std::chrono::milliseconds timeout = 10s) {
   return true;
 }
 
+// Until the reader has received nothing new for 50 ms (2 s at most): the samples still on their
+// way from an earlier publish loop are in.
+void settle(const ConsoleReader& r) {
+  const auto end = std::chrono::steady_clock::now() + 2s;
+  std::uint64_t seen = r.counters().received;
+  while (std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(50ms);
+    const std::uint64_t now = r.counters().received;
+    if (now == seen) return;
+    seen = now;
+  }
+}
+
 TEST(Console, TheMasterPinsOneConsoleAndCountsTheRest) {
   testing::disable_intraprocess();
   const int domain = testing::domain_id(0);
@@ -60,7 +73,10 @@ TEST(Console, TheMasterPinsOneConsoleAndCountsTheRest) {
   // A second console: matched, its inputs dropped and counted.
   ConsoleWriter second(options(domain));
   ASSERT_TRUE(wait_for([&] { return reader.counters().writers == 2; }));
+  settle(reader);
   const std::uint64_t accepted = reader.counters().accepted;
+  while (reader.inbox().read(got)) {
+  }
   ASSERT_TRUE(wait_for([&] {
     second.publish(q, 2, kInputEngaged | kInputStop);
     return reader.counters().foreign >= 5;
@@ -98,6 +114,7 @@ TEST(Console, WhenThePinnedConsoleGoesTheNextTakesOver) {
   }));
   first.reset();
   ASSERT_TRUE(wait_for([&] { return reader.counters().writers == 1; }));
+  settle(reader);
   const std::uint64_t accepted = reader.counters().accepted;
   ASSERT_TRUE(wait_for([&] {
     second.publish(q, 2, kInputEngaged);
