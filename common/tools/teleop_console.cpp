@@ -33,6 +33,16 @@ struct Args {
 };
 
 int serve(Args& a) {
+  // A script is read whole before any DDS traffic: a bad one is a usage error (exit 2).
+  std::optional<console::CsvScript> script;
+  if (!a.csv.empty()) {
+    try {
+      script = console::CsvScript::load(a.csv);
+    } catch (const std::runtime_error& e) {
+      log::error(kProg, "%s", e.what());
+      return 2;
+    }
+  }
   transport::SecurityOptions sec;
   if (!a.security_dir.empty()) {
     sec.enabled = true;
@@ -56,7 +66,6 @@ int serve(Args& a) {
 
   std::unique_ptr<gamepad::Gamepad> pad;
   console::Source source;
-  std::optional<console::CsvScript> script;
   console::PadDriver driver(a.mapping);
   if (a.use_pad) {
     pad = std::make_unique<gamepad::Gamepad>(a.pad.value_or(-1));
@@ -74,12 +83,17 @@ int serve(Args& a) {
               a.domain, sec.enabled ? ", identity operator" : "");
   std::function<bool()> done;
   if (!a.csv.empty()) {
-    // The script's dof is the master's: wait for its session (or its state) first.
+    // The script's joints must be the master's: wait for its session (or its state) first.
+    if (!a.quiet) log::info(kProg, "waiting for the master");
     console::MasterView mv;
     while (!g_stop.load() && (mv = feed.snapshot()).dof == 0)
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));  // polling the DDS listener's view
     if (g_stop.load()) return 130;
-    script = console::CsvScript::load(a.csv, mv.dof);
+    if (mv.dof != script->dof()) {
+      log::error(kProg, "%s has %d joints (q_1..q_%d); the master has %d", a.csv.c_str(),
+                 script->dof(), script->dof(), mv.dof);
+      return 2;
+    }
     const console::CsvScript* s = &*script;
     source = [s](double t, const console::MasterView&, double) { return s->at(t); };
     done = [s, &feed] {

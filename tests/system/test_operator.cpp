@@ -269,4 +269,26 @@ TEST_F(Operator, StaleInputEmergencyStopAndEngageOverTenTrialsEach) {
   }
 }
 
+// teleop-console's bad input: said, exit 2, before any DDS traffic.
+TEST(ConsoleCli, ABadScriptIsAUsageError) {
+  const fs::path dir = fresh_dir("system", "console_cli");
+  struct Case {
+    const char* text;
+    const char* says;
+  };
+  for (const Case& c : {Case{"t,x\n0,1\n", "no column q_1"},
+                        Case{"t,q_1\n0,1\n0,2\n", "row 2 (after the header): t must be finite and increase"},
+                        Case{"t,q_1,stop\n0,1,2\n", "stop must be 0 or 1"},
+                        Case{"t,q_1\n0,nan\n", "q_1 must be finite"}}) {
+    const fs::path csv = dir / "bad.csv";
+    std::ofstream(csv) << c.text;
+    Process p({TELEOP_CONSOLE_BIN, "--csv", csv.string()}, dir / "console.log");
+    EXPECT_EQ(p.wait(std::chrono::seconds(20)), 2) << c.text;
+    EXPECT_NE(p.output().find(c.says), std::string::npos) << p.output();
+  }
+  Process none({TELEOP_CONSOLE_BIN}, dir / "none.log");
+  EXPECT_EQ(none.wait(std::chrono::seconds(20)), 2);
+  EXPECT_NE(none.output().find("give --pad or --csv FILE"), std::string::npos) << none.output();
+}
+
 }  // namespace

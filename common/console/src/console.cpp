@@ -40,10 +40,16 @@ MasterView MasterFeed::snapshot() const {
   return v_;
 }
 
-CsvScript CsvScript::load(const std::string& path, int dof) {
+CsvScript CsvScript::load(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open");
   const csv::Table t = csv::read(in, path);
+  int dof = 0;
+  while (dof < transport::kMaxJoints &&
+         std::find(t.header.begin(), t.header.end(), "q_" + std::to_string(dof + 1)) !=
+             t.header.end())
+    ++dof;
+  if (dof == 0) throw std::runtime_error(path + ": no column q_1 (the header: t,q_1,...,q_n)");
   CsvScript s;
   s.dof_ = dof;
   const std::size_t ct = t.column("t");

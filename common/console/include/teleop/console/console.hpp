@@ -55,8 +55,10 @@ class MasterFeed : public transport::ObserverSink {
 /// nothing is sent; after the last the script is over.
 class CsvScript {
  public:
-  /// Throws std::runtime_error naming the file, the line and the problem.
-  static CsvScript load(const std::string& path, int dof);
+  /// The joints are the columns q_1 .. q_n there are (1 to 8). Throws std::runtime_error naming
+  /// the file, the row and the problem.
+  static CsvScript load(const std::string& path);
+  int dof() const noexcept { return dof_; }
   Input at(double t) const;
   double end_s() const noexcept { return rows_.empty() ? 0.0 : rows_.back().t; }
   double start_s() const noexcept { return rows_.empty() ? 0.0 : rows_.front().t; }
