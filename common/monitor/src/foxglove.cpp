@@ -21,29 +21,6 @@ void put_le(std::string& out, std::size_t at, std::uint64_t v, int bytes) {
   for (int b = 0; b < bytes; ++b) out[at + b] = static_cast<char>((v >> (8 * b)) & 0xff);
 }
 
-// The deepest nesting of arrays and objects in `text` (outside strings): the JSON reader
-// recurses, so a client's "[[[[..." must not reach it.
-int nesting(const std::string& text) {
-  int depth = 0, deepest = 0;
-  bool in_string = false;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (in_string) {
-      if (c == '\\') {
-        ++i;
-      } else if (c == '"') {
-        in_string = false;
-      }
-    } else if (c == '"') {
-      in_string = true;
-    } else if (c == '[' || c == '{') {
-      deepest = std::max(deepest, ++depth);
-    } else if (c == ']' || c == '}') {
-      --depth;
-    }
-  }
-  return deepest;
-}
 
 // A JSON number that is a uint32 (ids): false otherwise.
 bool as_u32(const json::Json& j, std::uint32_t& out) {
@@ -138,7 +115,7 @@ std::string message_data(std::uint32_t subscription_id, std::uint64_t log_time_n
 
 ClientRequest parse_client(const std::string& text) {
   ClientRequest r;
-  if (nesting(text) > 8) {
+  if (json::nesting(text) > 8) {
     r.error = "nested too deep";
     return r;
   }

@@ -328,28 +328,6 @@ bool offers_foxglove(const Request& req) {
   return false;
 }
 
-// Deepest nesting of brackets in `text`, ignoring those inside strings: the JSON reader recurses,
-// and a message is only checked for depth before it is read.
-int nesting(const std::string& text) {
-  int depth = 0, deepest = 0;
-  bool in_string = false;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (in_string) {
-      if (c == '\\')
-        ++i;
-      else if (c == '"')
-        in_string = false;
-    } else if (c == '"') {
-      in_string = true;
-    } else if (c == '[' || c == '{') {
-      deepest = std::max(deepest, ++depth);
-    } else if (c == ']' || c == '}') {
-      --depth;
-    }
-  }
-  return deepest;
-}
 
 }  // namespace
 
@@ -361,7 +339,7 @@ DriveParse parse_drive(const std::string& text, std::uint32_t dof) {
     return out;
   };
   if (dof < 1 || dof > transport::kMaxJoints) return invalid("the session's dof is not known yet");
-  if (nesting(text) > 4) return invalid("nested too deeply");
+  if (json::nesting(text) > 4) return invalid("nested too deeply");
   json::Json j;
   try {
     j = json::parse_json(text);

@@ -1,6 +1,7 @@
 // A small JSON reader for the project's own files (metrics.json, side.json, golden vectors).
 #pragma once
 
+#include <algorithm>
 #include <cctype>
 #include <cstdlib>
 #include <fstream>
@@ -124,6 +125,30 @@ class JsonParser {
 };
 
 inline Json parse_json(const std::string& text) { return JsonParser(text).parse(); }
+
+/// The deepest nesting of arrays and objects in `text`, outside strings. The reader recurses, so
+/// text from the network (a client's "[[[[...") is checked with this before it is read.
+inline int nesting(const std::string& text) {
+  int depth = 0, deepest = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') {
+        ++i;
+      } else if (c == '"') {
+        in_string = false;
+      }
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return deepest;
+}
 
 inline Json read_json_file(const std::string& path) {
   std::ifstream in(path);
