@@ -64,7 +64,12 @@ TEST(Console, TheMasterPinsOneConsoleAndCountsTheRest) {
   OperatorSample got;
   ASSERT_TRUE(reader.inbox().read(got));
   EXPECT_EQ(got.dof, 2u);
-  EXPECT_EQ(got.flags, kInputEngaged);
+  // The newest: engaged (only a newly pinned console's first input reads as disengaged).
+  if (reader.counters().accepted == 1) {
+    EXPECT_EQ(got.flags, 0u);
+  } else {
+    EXPECT_EQ(got.flags, kInputEngaged);
+  }
   EXPECT_DOUBLE_EQ(got.q_ref[0], 0.25);
   EXPECT_DOUBLE_EQ(got.q_ref[1], -0.5);
   EXPECT_GT(got.t_recv_mono_ns, 0);
@@ -78,10 +83,23 @@ TEST(Console, TheMasterPinsOneConsoleAndCountsTheRest) {
   while (reader.inbox().read(got)) {
   }
   ASSERT_TRUE(wait_for([&] {
-    second.publish(q, 2, kInputEngaged | kInputStop);
+    second.publish(q, 2, kInputEngaged);
     return reader.counters().foreign >= 5;
   }));
   EXPECT_EQ(reader.counters().accepted, accepted);
+  EXPECT_FALSE(reader.inbox().read(got));
+  // Its emergency stop does count: passed on as the pinned console's last input, stopped.
+  ASSERT_TRUE(wait_for([&] {
+    second.publish(q, 2, kInputEngaged | kInputStop);
+    return reader.counters().foreign_stops > 0;
+  }));
+  ASSERT_TRUE(reader.inbox().read(got));
+  EXPECT_EQ(got.flags, kInputStop);
+  EXPECT_DOUBLE_EQ(got.q_ref[0], 0.25);
+  EXPECT_EQ(reader.counters().accepted, accepted);
+  settle(reader);
+  while (reader.inbox().read(got)) {
+  }
 
   // The pinned console's bad inputs: counted as invalid, never in the mailbox.
   const double nan_q[2] = {NAN, 0.0}, far[2] = {2e3, 0.0}, three[3] = {0, 0, 0};
@@ -121,6 +139,34 @@ TEST(Console, WhenThePinnedConsoleGoesTheNextTakesOver) {
     return reader.counters().accepted > accepted;
   }));
   EXPECT_TRUE(reader.counters().pinned);
+  EXPECT_EQ(reader.counters().pins, 2u);
+  // The new console's first input read as disengaged (the coupling re-anchors on the next).
+  OperatorSample got;
+  ASSERT_TRUE(reader.inbox().read(got));
+}
+
+// A console that stops sending but stays matched (a pad pulled out) is replaced after 1 s of
+// silence by one that sends.
+TEST(Console, ASilentPinnedConsoleGivesWayAfterOneSecond) {
+  testing::disable_intraprocess();
+  const int domain = testing::domain_id(2);
+  ConsoleReader reader(options(domain), 2);
+  const double q[2] = {0.1, 0.2};
+  ConsoleWriter first(options(domain)), second(options(domain));
+  ASSERT_TRUE(wait_for([&] { return reader.counters().writers == 2; }));
+  ASSERT_TRUE(wait_for([&] {
+    first.publish(q, 2, kInputEngaged);
+    return reader.counters().accepted > 0;
+  }));
+  const auto silent_from = std::chrono::steady_clock::now();
+  ASSERT_TRUE(wait_for(
+      [&] {
+        second.publish(q, 2, kInputEngaged);
+        return reader.counters().pins == 2;
+      },
+      5s));
+  EXPECT_GE(std::chrono::steady_clock::now() - silent_from, 1s);
+  EXPECT_GT(reader.counters().foreign, 0u);
 }
 
 }  // namespace

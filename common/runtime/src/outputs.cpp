@@ -203,6 +203,8 @@ std::string side_json(const SideReport& r) {
                                            .uinteger("accepted", r.console.accepted)
                                            .uinteger("foreign", r.console.foreign)
                                            .uinteger("invalid", r.console.invalid)
+                                           .uinteger("foreign_stops", r.console.foreign_stops)
+                                           .uinteger("pins", r.console.pins)
                                            .integer("writers", r.console.writers)
                                            .boolean("pinned", r.console.pinned)
                                            .text()

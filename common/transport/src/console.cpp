@@ -126,7 +126,10 @@ struct ConsoleReader::Impl : dds::DataReaderListener {
   eprosima::fastrtps::rtps::GUID_t pinned_writer;
   bool have_last = false;
   std::uint64_t last_seq = 0;
+  OperatorSample last;                  // the pinned console's newest accepted input
+  std::int64_t last_pinned_mono = 0;    // when it arrived
   std::atomic<std::uint64_t> received{0}, accepted{0}, foreign{0}, invalid{0};
+  std::atomic<std::uint64_t> foreign_stops{0}, pins{0};
   std::atomic<int> writers{0};
   std::atomic<bool> pinned_now{false};
 
@@ -142,6 +145,23 @@ struct ConsoleReader::Impl : dds::DataReaderListener {
     return true;
   }
 
+  // The pinned console's silence after which another console may take over [ns]: a console
+  // that stopped sending but is still matched (a pad pulled out, a frozen host) must not lock
+  // the others out until DDS's lease expires.
+  static constexpr std::int64_t kPinSilenceNs = 1'000'000'000;
+
+  OperatorSample to_sample(const teleop::OperatorInput& in) const {
+    OperatorSample s;
+    s.seq = in.seq();
+    s.t_send_ns = in.t_send_ns();
+    s.flags = in.flags();
+    s.dof = in.dof();
+    for (std::uint32_t k = 0; k < dof; ++k) s.q_ref[k] = in.q_ref()[k];
+    s.t_recv_ns = clock_ns(CLOCK_REALTIME);
+    s.t_recv_mono_ns = clock_ns(CLOCK_MONOTONIC);
+    return s;
+  }
+
   void on_data_available(dds::DataReader* reader) override {
     teleop::OperatorInput in;
     dds::SampleInfo info;
@@ -150,31 +170,44 @@ struct ConsoleReader::Impl : dds::DataReaderListener {
       received.fetch_add(1);
       const auto& writer = info.sample_identity.writer_guid();
       std::lock_guard<std::mutex> lock(mu);
-      // The first console whose input is valid is pinned; others are ignored (counted) until
-      // its writer goes (on_subscription_matched).
+      const std::int64_t now = clock_ns(CLOCK_MONOTONIC);
+      if (pinned && writer != pinned_writer && now - last_pinned_mono > kPinSilenceNs &&
+          valid(in)) {
+        pinned = false;  // the pinned console fell silent: this one takes over
+        pinned_now.store(false);
+      }
       if (pinned && writer != pinned_writer) {
         foreign.fetch_add(1);
+        // Any authorised console's emergency stop counts: it reaches the coupling as the pinned
+        // console's last input with the stop pressed (the release stays the pinned console's).
+        if (valid(in) && (in.flags() & kInputStop) != 0 && have_last) {
+          OperatorSample s = last;
+          s.flags = (s.flags | kInputStop) & ~kInputEngaged;
+          s.t_recv_ns = clock_ns(CLOCK_REALTIME);
+          s.t_recv_mono_ns = now;
+          inbox.write(s);
+          foreign_stops.fetch_add(1);
+        }
         continue;
       }
       if (!valid(in) || (pinned && have_last && in.seq() <= last_seq)) {
         invalid.fetch_add(1);
         continue;
       }
+      OperatorSample s = to_sample(in);
       if (!pinned) {
         pinned = true;
         pinned_writer = writer;
         pinned_now.store(true);
+        pins.fetch_add(1);
+        // A new console's first input reads as disengaged: an engaged coupling re-anchors on
+        // its next one instead of jumping to the new console's reference.
+        s.flags &= ~kInputEngaged;
       }
       have_last = true;
       last_seq = in.seq();
-      OperatorSample s;
-      s.seq = in.seq();
-      s.t_send_ns = in.t_send_ns();
-      s.flags = in.flags();
-      s.dof = in.dof();
-      for (std::uint32_t k = 0; k < dof; ++k) s.q_ref[k] = in.q_ref()[k];
-      s.t_recv_ns = clock_ns(CLOCK_REALTIME);
-      s.t_recv_mono_ns = clock_ns(CLOCK_MONOTONIC);
+      last = s;
+      last_pinned_mono = now;
       inbox.write(s);
       accepted.fetch_add(1);
     }
@@ -218,6 +251,8 @@ ConsoleCounters ConsoleReader::counters() const noexcept {
   c.accepted = impl_->accepted.load();
   c.foreign = impl_->foreign.load();
   c.invalid = impl_->invalid.load();
+  c.foreign_stops = impl_->foreign_stops.load();
+  c.pins = impl_->pins.load();
   c.writers = impl_->writers.load();
   c.pinned = impl_->pinned_now.load();
   return c;

@@ -1,8 +1,10 @@
 // The operator's path (docs/design.md#the-operator): a console (teleop-console, teleop-monitor
 // --drive) publishes OperatorInput on topic teleop_operator; the master reads it on a participant
 // of its own, plain UDPv4 without the netem shim (the operator sits at the master: the input does
-// not cross the link), pins the first console writer whose input it accepts, as it pins its peer,
-// and hands the newest input to the control thread through a mailbox.
+// not cross the link), pins the first console writer whose input it accepts, as it pins its peer
+// (another takes over when it goes, or after 1 s of its silence; a new console's first input
+// reads as disengaged, so an engaged coupling re-anchors), passes on any console's emergency
+// stop, and hands the newest input to the control thread through a mailbox.
 #pragma once
 
 #include <array>
@@ -57,6 +59,10 @@ struct ConsoleCounters {
   std::uint64_t accepted = 0;  ///< into the mailbox
   std::uint64_t foreign = 0;   ///< from a writer other than the pinned console's
   std::uint64_t invalid = 0;   ///< wrong dof, not finite, |q_ref| beyond limits, old seq
+  /// Emergency stops from a console other than the pinned one, passed on (any console's stop
+  /// counts; its release is the pinned console's).
+  std::uint64_t foreign_stops = 0;
+  std::uint64_t pins = 0;      ///< consoles pinned so far (a takeover adds one)
   int writers = 0;             ///< console writers matched now
   bool pinned = false;         ///< a console's writer is pinned
 };
