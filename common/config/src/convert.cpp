@@ -327,10 +327,15 @@ OperatorConfig to_operator(const pb::Operator& op, int dof, Problems& pr) {
     cc.damping_nms_rad = c.damping_nms_rad();
     cc.stale_after_s = c.stale_after_s();
     cc.ramp_s = c.ramp_s();
+    cc.max_torque_nm = c.max_torque_nm();
     pr.require_open("operator.console.stiffness_nm_rad", cc.stiffness_nm_rad, 0.0, 1e4);
     if (!(cc.damping_nms_rad >= 0.0 && cc.damping_nms_rad < 1e3))
       pr.add("operator.console.damping_nms_rad", cc.damping_nms_rad, "must be in [0, 1000)");
-    pr.require_open("operator.console.stale_after_s", cc.stale_after_s, 0.0, 10.0);
+    // At least two of a console's 100 Hz periods: below that every gap between two inputs
+    // would read as a hand that let go.
+    if (!(cc.stale_after_s >= 0.02 && cc.stale_after_s < 10.0))
+      pr.add("operator.console.stale_after_s", cc.stale_after_s, "must be in [0.02, 10)");
+    pr.require_open("operator.console.max_torque_nm", cc.max_torque_nm, 0.0, 1e4);
     pr.require_open("operator.console.ramp_s", cc.ramp_s, 0.0, 1.0);
   }
   return out;

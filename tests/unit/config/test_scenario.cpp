@@ -411,10 +411,11 @@ TEST(Scenario, TheConsoleBlockIsValidated) {
   EXPECT_DOUBLE_EQ(on.op.console.ramp_s, 0.05);
   const std::string e = error_text(compose(
       "", "",
-      "operator { console { stiffness_nm_rad: -1 damping_nms_rad: nan stale_after_s: 0 "
-      "ramp_s: 2 } }"));
+      "operator { console { stiffness_nm_rad: -1 damping_nms_rad: nan stale_after_s: 0.01 "
+      "ramp_s: 2 max_torque_nm: 0 } }"));
   for (const char* f : {"operator.console.stiffness_nm_rad = -1", "operator.console.damping_nms_rad",
-                        "operator.console.stale_after_s = 0", "operator.console.ramp_s = 2"})
+                        "operator.console.stale_after_s = 0.01", "operator.console.ramp_s = 2",
+                        "operator.console.max_torque_nm = 0"})
     EXPECT_NE(e.find(f), std::string::npos) << f << " in: " << e;
 }
 }  // namespace

@@ -95,5 +95,17 @@ TEST(Coupling, TheStopLatchesUntilReleasedDisengagedAndEngagedAgain) {
   EXPECT_EQ(c.bits(), kConsoleFresh | kConsoleEngaged | kConsoleActive);
 }
 
+TEST(Coupling, TheForceIsSaturatedPerJoint) {
+  Coupling<2> c(cfg(), 0.001, Vec<2>::Zero());
+  const Vec<2> q(0, 0), dq(0, 0);
+  for (int k = 0; k < 100; ++k) c.torque(input(0, 0, true), q, dq);
+  // 10 rad away on joint 1 (30 N m/rad: 300 N m) and 0.5 rad on joint 2 (15 N m).
+  const Vec<2> f = c.torque(input(10.0, 0.5, true), q, dq);
+  EXPECT_DOUBLE_EQ(f(0), 40.0);
+  EXPECT_NEAR(f(1), 15.0, 1e-9);
+  const Vec<2> g = c.torque(input(-10.0, 0.5, true), q, dq);
+  EXPECT_DOUBLE_EQ(g(0), -40.0);
+}
+
 }  // namespace
 }  // namespace teleop::scenario

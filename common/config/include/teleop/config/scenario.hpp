@@ -72,6 +72,7 @@ struct ConsoleConfig {
   bool enabled = false;  ///< the block is present: the master reads a console
   double stiffness_nm_rad = 30.0, damping_nms_rad = 3.0;
   double stale_after_s = 0.1, ramp_s = 0.05;
+  double max_torque_nm = 40.0;  ///< |F_h| per joint at most
 };
 
 struct OperatorConfig {

@@ -69,7 +69,10 @@ class Coupling {
     if (active) q_ref_ = in.q_ref + offset_;
     scale_ = active ? std::min(1.0, scale_ + rate_) : std::max(0.0, scale_ - rate_);
     if (scale_ == 0.0) return Vec<N>::Zero();
-    return scale_ * (c_.stiffness_nm_rad * (q_ref_ - q) - c_.damping_nms_rad * dq);
+    // Saturated: a reference far from the arm (a slider thrown, a bad console) pulls with at most
+    // max_torque_nm per joint, not with K_c times the distance.
+    const Vec<N> f = scale_ * (c_.stiffness_nm_rad * (q_ref_ - q) - c_.damping_nms_rad * dq);
+    return f.cwiseMax(-c_.max_torque_nm).cwiseMin(c_.max_torque_nm);
   }
 
   /// The emergency stop holds: both sides stay in the safe hold.
