@@ -108,6 +108,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::uint64_t dropped() const noexcept { return queue_.dropped(); }
   /// When this client's last drive input was taken (CLOCK_MONOTONIC; 0: never).
   std::int64_t last_input_ns = 0;
+  /// The page came from this server (its Origin is this Host, or a client that sends none): only
+  /// such a page may drive, so that another site open in the operator's browser cannot.
+  bool same_origin = true;
 
  private:
   void write(const Frame& f) {
@@ -318,6 +321,19 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
   std::uint64_t sent_ = 0;
 };
 
+// Whether a WebSocket upgrade comes from this server's own page: a browser sends the page's
+// Origin (http://HOST:PORT), which must name the Host it connects to; a client that is not a
+// browser sends none. Another site open in the same browser can open ws://127.0.0.1:8080/ws
+// too, but its Origin is its own.
+bool same_origin(const http::request<http::string_body>& req) {
+  const auto origin = req.find(http::field::origin);
+  if (origin == req.end()) return true;
+  const auto host = req.find(http::field::host);
+  if (host == req.end()) return false;
+  const std::string o(origin->value()), h(host->value());
+  return o == "http://" + h;
+}
+
 // Whether any Sec-WebSocket-Protocol header of `req` offers foxglove.websocket.v1.
 template <class Request>
 bool offers_foxglove(const Request& req) {
@@ -425,6 +441,10 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   void on_text(const std::shared_ptr<WsSession>& c, const std::string& text) {
     if (!drive) {
       ++drive_status.ignored;
+      return;
+    }
+    if (!c->same_origin) {
+      ++drive_status.foreign_origin;
       return;
     }
     const DriveParse p = parse_drive(text, view.drive_dof());
@@ -569,6 +589,7 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
             [weak](const WsSession* c) {
               if (auto srv = weak.lock()) srv->on_closed(c);
             });
+        ws->same_origin = same_origin(req);
         ws->start(req, [srv = server](const std::shared_ptr<WsSession>& c) {
           srv->clients.push_back(c);
           // The window so far first (its last frame is the newest), then the live stream.

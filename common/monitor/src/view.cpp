@@ -158,7 +158,8 @@ std::string drive_json(const DriveStatus& d, bool driving) {
       .uinteger("accepted", d.accepted)
       .uinteger("ignored", d.ignored)
       .uinteger("invalid", d.invalid)
-      .uinteger("refused", d.refused);
+      .uinteger("refused", d.refused)
+      .uinteger("foreign_origin", d.foreign_origin);
   return o.text();
 }
 

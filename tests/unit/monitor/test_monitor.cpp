@@ -505,9 +505,16 @@ struct RecordingSink final : teleop::monitor::DriveSink {
 struct WsClient {
   boost::asio::io_context ioc;
   boost::beast::websocket::stream<boost::asio::ip::tcp::socket> ws{ioc};
-  explicit WsClient(std::uint16_t port) {
+  /// `origin`: the Origin header a browser would send (none: not a browser).
+  explicit WsClient(std::uint16_t port, const std::string& origin = "") {
     ws.next_layer().connect({boost::asio::ip::make_address("127.0.0.1"), port});
-    ws.handshake("127.0.0.1", "/ws");
+    if (!origin.empty()) {
+      ws.set_option(boost::beast::websocket::stream_base::decorator(
+          [origin](boost::beast::websocket::request_type& req) {
+            req.set(boost::beast::http::field::origin, origin);
+          }));
+    }
+    ws.handshake("127.0.0.1:" + std::to_string(port), "/ws");
   }
   void send(const std::string& text) {
     ws.text(true);
@@ -617,6 +624,27 @@ TEST(MonitorServer, OneDriverAtATimeMalformedCountedReleasedOnClose) {
     ASSERT_EQ(fb.type, Json::Type::kObject) << "b never took over";
     EXPECT_EQ(s.sink.count(), 3u);
     EXPECT_EQ(s.sink.back().q_ref[0], 1.0);
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << e.what();
+  }
+}
+
+// Only the monitor's own page may drive: another site open in the operator's browser can open
+// the WebSocket too (browsers allow it), but its Origin is its own.
+TEST(MonitorServer, APageFromAnotherSiteCannotDrive) {
+  DriveServer s(true);
+  try {
+    const std::uint16_t port = s.server->port();
+    WsClient evil(port, "http://evil.example"), own(port, "http://127.0.0.1:" + std::to_string(port));
+    evil.send(kDriveMsg);
+    Json fe = evil.until([](const Json& fr) { return fr["drive"]["foreign_origin"].num() >= 1; });
+    ASSERT_EQ(fe.type, Json::Type::kObject) << "the other site's input was not refused";
+    EXPECT_FALSE(fe["drive"]["driving"].b);
+    EXPECT_EQ(s.sink.count(), 0u);
+    own.send(kDriveMsg);
+    ASSERT_EQ(own.until([](const Json& fr) { return fr["drive"]["driving"].b; }).type,
+              Json::Type::kObject);
+    EXPECT_EQ(s.sink.count(), 1u);
   } catch (const std::exception& e) {
     ADD_FAILURE() << e.what();
   }

@@ -45,6 +45,7 @@ struct DriveStatus {
   std::uint64_t ignored = 0;    ///< messages not taken because drive is off
   std::uint64_t invalid = 0;    ///< malformed: not JSON, wrong dof, not finite, |q| > 1e3, ...
   std::uint64_t refused = 0;    ///< valid, but from a page other than the driver
+  std::uint64_t foreign_origin = 0;  ///< from a page of another site (its Origin is not ours)
 };
 
 /// Outside facts for one frame (the network thread's, not the view's).
