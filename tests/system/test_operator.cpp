@@ -279,7 +279,8 @@ TEST(ConsoleCli, ABadScriptIsAUsageError) {
   for (const Case& c : {Case{"t,x\n0,1\n", "no column q_1"},
                         Case{"t,q_1\n0,1\n0,2\n", "row 2 (after the header): t must be finite and increase"},
                         Case{"t,q_1,stop\n0,1,2\n", "stop must be 0 or 1"},
-                        Case{"t,q_1\n0,nan\n", "q_1 must be finite"}}) {
+                        Case{"t,q_1\n0,nan\n", "q_1 must be finite"},
+                        Case{"t,q_1,q_3\n0,1,1\n", "column 'q_3'"}}) {
     const fs::path csv = dir / "bad.csv";
     std::ofstream(csv) << c.text;
     Process p({TELEOP_CONSOLE_BIN, "--csv", csv.string()}, dir / "console.log");

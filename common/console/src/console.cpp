@@ -50,6 +50,14 @@ CsvScript CsvScript::load(const std::string& path) {
              t.header.end())
     ++dof;
   if (dof == 0) throw std::runtime_error(path + ": no column q_1 (the header: t,q_1,...,q_n)");
+  for (const std::string& h : t.header) {
+    if (h == "t" || h == "engaged" || h == "stop" || h == "present") continue;
+    bool joint = false;
+    for (int j = 1; j <= dof; ++j) joint = joint || h == "q_" + std::to_string(j);
+    if (!joint)
+      throw std::runtime_error(path + ": column '" + h + "': the columns are t, q_1 .. q_" +
+                               std::to_string(dof) + " (without a gap), engaged, stop, present");
+  }
   CsvScript s;
   s.dof_ = dof;
   const std::size_t ct = t.column("t");
@@ -130,8 +138,9 @@ Input PadDriver::update(const gamepad::PadState& s, const MasterView& master, do
     if (in_.engaged && master.have_state) in_.q_ref = master.q;
   }
   if (anchored_) gamepad::integrate(s, map_, dt, in_.q_ref.data(), master.dof);
-  // A pad pulled out, or no master yet: nothing is sent, and the master's input goes stale.
-  in_.present = anchored_ && s.connected && master.dof > 0;
+  // A pad pulled out, or no master yet: nothing is sent, and the master's input goes stale. A
+  // stop pressed as the pad went is still sent (with the last reference) until released.
+  in_.present = anchored_ && master.dof > 0 && (s.connected || in_.stop);
   return in_;
 }
 
