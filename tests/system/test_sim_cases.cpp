@@ -191,7 +191,9 @@ TEST(TrajectoryCsv, HeaderAndRowSpacing) {
             "energy_diss_s_2,"
             "age_bwd,age_fwd,delay_bwd,delay_fwd,delay_est_bwd,delay_est_fwd,mode_m,mode_s,"
             "limits_m,limits_s,w_norm_m,w_norm_s,lateness_m,lateness_s,offset_est_m,offset_est_s,"
-            "remote_seq_m,remote_seq_s");
+            "remote_seq_m,remote_seq_s,"
+            "op_in_m_1,op_in_m_2,op_in_s_1,op_in_s_2,q_ref_m_1,q_ref_m_2,q_ref_s_1,q_ref_s_2,"
+            "op_flags_m,op_flags_s,op_age_m,op_age_s,op_scale_m,op_scale_s");
   EXPECT_EQ(r0.substr(0, 9), "0.000000,");
   EXPECT_EQ(r1.substr(0, 9), "0.010000,");
   int rows = 2;
