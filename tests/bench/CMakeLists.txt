@@ -1,7 +1,7 @@
 # Benchmarks (Google Benchmark); run by `make bench`, never part of make test's pass/fail.
 find_package(benchmark REQUIRED)
 add_executable(bench_control bench_control.cpp)
-target_link_libraries(bench_control PRIVATE teleop::control teleop::dynamics teleop::sim
+target_link_libraries(bench_control PRIVATE teleop::control teleop::dynamics teleop::sim teleop::side
                                             benchmark::benchmark teleop::test_support)
 
 add_executable(bench_shim bench_shim.cpp)

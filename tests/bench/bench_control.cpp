@@ -2,6 +2,7 @@
 // Case 1 simulation as a real-time factor (30 s simulated / wall time).
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "fixtures.hpp"
@@ -9,6 +10,7 @@
 #include "teleop/control/aftc.hpp"
 #include "teleop/control/ftc.hpp"
 #include "teleop/dynamics/plant.hpp"
+#include "teleop/side/side_step.hpp"
 #include "teleop/sim/sim.hpp"
 
 namespace {
@@ -80,6 +82,31 @@ void BM_SimCase1(benchmark::State& state) {
   state.counters["real_time_factor"] = sc.simulation.duration_s / wall;
   std::filesystem::remove_all(opt.out_dir);
 }
+
+// The master's whole step (law, supervisor, external torque, RK4), without and with a console's
+// coupling (deploy/scenarios/drive.pbtxt: the coupling, its fade and the device's gravity).
+void BM_MasterStep(benchmark::State& state, const char* file) {
+  const config::Scenario sc =
+      config::load_scenario(std::string(TELEOP_SOURCE_DIR "/deploy/scenarios/") + file);
+  side::SideStep<2> m;
+  m.configure(sc, Side::kMaster);
+  side::Sample<2> remote = m.initial();
+  recording::SideRecord rec;
+  scenario::ConsoleInput<2> in;
+  in.received = true;
+  in.engaged = true;
+  in.age_s = 0.005;
+  double t = 0.0;
+  for (auto _ : state) {
+    in.q_ref(0) = 0.5 + 0.3 * std::sin(t);
+    m.set_console_input(in);
+    benchmark::DoNotOptimize(m.step(t, remote, 0.3, false, rec));
+    remote.t = t;
+    t += 0.001;
+  }
+}
+BENCHMARK_CAPTURE(BM_MasterStep, case1, "case1_free_motion.pbtxt");
+BENCHMARK_CAPTURE(BM_MasterStep, drive_console, "drive.pbtxt");
 
 BENCHMARK(BM_AftcUpdate<2>);
 BENCHMARK(BM_AftcUpdate<3>);
