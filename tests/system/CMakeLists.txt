@@ -113,3 +113,14 @@ find_package(SDL2 2.24 REQUIRED)
 teleop_system_test(test_console_pad TIMEOUT 120 SERIAL
   LIBS teleop::recording teleop::console SDL2::SDL2
   BINS teleop-master teleop-slave)
+
+# monitor_drive: headless Chromium drives the master through teleop-monitor --drive's page
+# (DevTools pointer input: the controls taken, engaged, the end effector dragged along a path and
+# held): the master's last console input is the page's final reference, the master follows the
+# reference and the slave the master under the paper's jitter, from both recordings. About 60 s.
+add_test(NAME monitor_drive
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/monitor_drive_test.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/monitor_drive)
+set_tests_properties(monitor_drive PROPERTIES
+  LABELS system TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
+  REQUIRED_FILES "$<TARGET_FILE:teleop-master>;$<TARGET_FILE:teleop-slave>;$<TARGET_FILE:teleop-monitor>;$<TARGET_FILE:teleop-ws-probe>;$<TARGET_FILE:teleop-report>")

@@ -17,7 +17,18 @@
 //           [--screenshot PNG]
 //           drives a headless Chromium started with --remote-debugging-port=PORT through the
 //           DevTools protocol: opens URL (if given), waits until EXPR (JavaScript, on the page)
-//           is true, prints the string value of --js, writes a screenshot of the page
+//           is true, prints the string value of --js, writes a screenshot of the page;
+//           --click SELECTOR (repeatable) first clicks an element's centre with
+//           Input.dispatchMouseEvent (then the wait: what the click should bring about)
+//   drag    --devtools PORT --path "x1,y1;x2,y2;..." [--relative] [--seconds S] [--hold S]
+//           [--step-ms 20] [--screenshot PNG]
+//           drags the master's end effector on the page's arm view (teleop-monitor --drive) with
+//           DevTools pointer input: mousePressed at teleopDrive.ee_client, mouseMoved (buttons 1)
+//           every step through the path's points [m] (--relative: offsets from the end effector),
+//           at constant speed over S s, each through teleopDrive.clientOf; held --hold s,
+//           mouseReleased; the screenshot half-way along the path. Prints one JSON line: the points sent
+//           [t_s, x_m, y_m, client x, client y] and teleopDrive.q_ref at the end; exit 1 if the
+//           press did not start a drag
 //   compare --frames CSV --recording SLAVE/recording.mcap [--tol 0.05] [--side slave|master]
 //           each frame's q_s (or the master's q_m, with --side master and that side's recording)
 //           against the recording's at the same step; prints a JSON line with the points compared
@@ -25,6 +36,7 @@
 #include <sys/socket.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
@@ -371,7 +383,6 @@ class Page {
     std::ofstream(path, std::ios::binary) << png;
   }
 
- private:
   static std::string quote(const std::string& s) {
     std::string o = "\"";
     for (char c : s) {
@@ -384,21 +395,28 @@ class Page {
     }
     return o + "\"";
   }
+
+ private:
   net::io_context ioc_;
   websocket::stream<tcp::socket> ws_;
   int id_ = 0;
 };
 
+void click(Page& p, const std::string& selector);  // below
+
 int cmd_page(const std::string& port, const std::string& navigate, const std::string& wait_js,
-             double timeout_s, const std::string& js, const std::string& png) {
+             double timeout_s, const std::vector<std::string>& clicks, const std::string& js,
+             const std::string& png) {
   Page p(port);
   if (!navigate.empty()) p.call("Page.navigate", "{\"url\":\"" + navigate + "\"}");
+  for (const std::string& sel : clicks) click(p, sel);
   if (!wait_js.empty()) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     while (p.eval("Boolean(" + wait_js + ")") != "true") {
       if (std::chrono::steady_clock::now() > end) {
-        teleop::log::error("teleop-ws-probe page", "'%s' not true within %.0f s", wait_js.c_str(),
-                           timeout_s);
+        teleop::log::error("teleop-ws-probe page", "'%s' not true within %.0f s%s%s",
+                           wait_js.c_str(), timeout_s, js.empty() ? "" : "; --js: ",
+                           js.empty() ? "" : p.eval(js).c_str());
         return 1;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(100));  // polling period
@@ -407,6 +425,158 @@ int cmd_page(const std::string& port, const std::string& navigate, const std::st
   if (!js.empty()) std::printf("%s\n", p.eval(js).c_str());
   if (!png.empty()) p.screenshot(png);
   return 0;
+}
+
+// A point {x, y} of a JavaScript value printed with JSON.stringify (NaN when absent).
+struct Pt {
+  double x = NAN, y = NAN;
+};
+Pt point_of(const std::string& json_text) {
+  Pt p;
+  try {
+    const Json j = teleop::json::parse_json(json_text);
+    if (j.type == Json::Type::kObject && j.has("x") && j.has("y") &&
+        j["x"].type == Json::Type::kNumber && j["y"].type == Json::Type::kNumber) {
+      p.x = j["x"].number;
+      p.y = j["y"].number;
+    }
+  } catch (const std::exception&) {
+  }
+  return p;
+}
+bool finite(const Pt& p) { return std::isfinite(p.x) && std::isfinite(p.y); }
+
+// Input.dispatchMouseEvent: TYPE (mousePressed, mouseMoved, mouseReleased) at viewport CSS px,
+// the left button (held: buttons 1, except after the release).
+void mouse(Page& p, const std::string& type, const Pt& at) {
+  char params[256];
+  const bool press_or_release = type != "mouseMoved";
+  std::snprintf(params, sizeof params,
+                "{\"type\":\"%s\",\"x\":%.3f,\"y\":%.3f,\"button\":\"left\",\"buttons\":%d%s}",
+                type.c_str(), at.x, at.y, type == "mouseReleased" ? 0 : 1,
+                press_or_release ? ",\"clickCount\":1" : "");
+  p.call("Input.dispatchMouseEvent", params);
+}
+
+// A click on the element SELECTOR's centre (scrolled into view first), as pointer input.
+void click(Page& p, const std::string& selector) {
+  const std::string el = "document.querySelector(" + Page::quote(selector) + ")";
+  const Pt c = point_of(p.eval("(() => { const e = " + el +
+                               "; if (!e) return 'null'; e.scrollIntoView({block: 'nearest'}); "
+                               "const r = e.getBoundingClientRect(); return JSON.stringify({x: "
+                               "r.left + r.width / 2, y: r.top + r.height / 2}); })()"));
+  if (!finite(c)) throw std::runtime_error("no element " + selector + " to click");
+  mouse(p, "mousePressed", c);
+  mouse(p, "mouseReleased", c);
+}
+
+// The path's waypoints "x1,y1;x2,y2;..." [m].
+std::vector<Pt> parse_path(const std::string& text) {
+  std::vector<Pt> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ';')) {
+    if (item.find_first_not_of(" \t") == std::string::npos) continue;
+    Pt p;
+    char tail = 0;
+    if (std::sscanf(item.c_str(), " %lf , %lf %c", &p.x, &p.y, &tail) != 2 || !finite(p)) {
+      throw std::runtime_error("--path: '" + item + "' is not x,y (meters)");
+    }
+    out.push_back(p);
+  }
+  if (out.empty()) throw std::runtime_error("--path: no points");
+  return out;
+}
+
+// drag: the master's end effector pressed at teleopDrive.ee_client, moved through the path's
+// points (clientOf at each step, linear in arc length at constant speed over `seconds`), held,
+// released. With `relative`, the points are offsets from the end effector's position [m] (from
+// ee_client through the inverse of clientOf, which is affine). Prints one JSON line.
+int cmd_drag(const std::string& port, const std::string& path_text, bool relative,
+             double seconds, double hold_s, double step_ms, const std::string& png) {
+  std::vector<Pt> path = parse_path(path_text);
+  Page p(port);
+  const Pt ee = point_of(p.eval("JSON.stringify(teleopDrive.ee_client)"));
+  const Pt o = point_of(p.eval("JSON.stringify(teleopDrive.clientOf(0, 0))"));
+  const Pt u = point_of(p.eval("JSON.stringify(teleopDrive.clientOf(1, 1))"));
+  if (!finite(ee) || !finite(o) || !finite(u) || u.x == o.x || u.y == o.y) {
+    throw std::runtime_error("the page gives no end effector (teleopDrive.ee_client, clientOf)");
+  }
+  const Pt ee_m{(ee.x - o.x) / (u.x - o.x), (ee.y - o.y) / (u.y - o.y)};
+  if (relative) {
+    for (Pt& q : path) q = Pt{ee_m.x + q.x, ee_m.y + q.y};
+  }
+  // The path starts where the press is: the end effector, then the waypoints.
+  path.insert(path.begin(), ee_m);
+  std::vector<double> s(path.size(), 0.0);  // arc length at each point
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    s[i] = s[i - 1] + std::hypot(path[i].x - path[i - 1].x, path[i].y - path[i - 1].y);
+  }
+  const auto along = [&](double frac) {
+    const double at = std::clamp(frac, 0.0, 1.0) * s.back();
+    std::size_t i = 1;
+    while (i + 1 < s.size() && s[i] < at) ++i;
+    const double seg = s[i] - s[i - 1];
+    const double a = seg > 0 ? (at - s[i - 1]) / seg : 1.0;
+    return Pt{path[i - 1].x + a * (path[i].x - path[i - 1].x),
+              path[i - 1].y + a * (path[i].y - path[i - 1].y)};
+  };
+  const std::string q_ref_before = p.eval("JSON.stringify(teleopDrive.q_ref)");
+  mouse(p, "mousePressed", ee);
+  const bool grabbed = p.eval("teleopDrive.dragging") == "true";
+  if (!grabbed) {
+    mouse(p, "mouseReleased", ee);
+    teleop::log::error("teleop-ws-probe drag",
+                       "the press at the end effector (%.1f, %.1f) px did not start a drag "
+                       "(teleopDrive.dragging false: are the controls taken?)",
+                       ee.x, ee.y);
+    return 1;
+  }
+  std::string sent = "[";
+  long n = 0;
+  Pt last_px = ee;
+  bool shot = false;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto step = std::chrono::duration<double, std::milli>(step_ms);
+  for (long k = 1;; ++k) {
+    std::this_thread::sleep_until(t0 + k * step);  // the ~20 ms cadence, late steps not repeated
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const Pt m = along(seconds > 0 ? t / seconds : 1.0);
+    char js[128];
+    std::snprintf(js, sizeof js, "JSON.stringify(teleopDrive.clientOf(%.9g, %.9g))", m.x, m.y);
+    const Pt px = point_of(p.eval(js));
+    if (finite(px)) {
+      mouse(p, "mouseMoved", px);
+      last_px = px;
+      char b[160];
+      std::snprintf(b, sizeof b, "%s[%.3f,%.6f,%.6f,%.2f,%.2f]", n ? "," : "", t, m.x, m.y, px.x,
+                    px.y);
+      sent += b;
+      ++n;
+    }
+    if (!png.empty() && !shot && t >= seconds / 2) {
+      p.screenshot(png);  // mid-path: the reference's ghost ahead of the arm, the force
+      shot = true;
+    }
+    if (t >= seconds) break;
+  }
+  sent += "]";
+  const std::string q_ref_path_end = p.eval("JSON.stringify(teleopDrive.q_ref)");
+  // The hold: the button stays down at the last point.
+  std::this_thread::sleep_for(std::chrono::duration<double>(hold_s));
+  mouse(p, "mouseReleased", last_px);
+  const std::string q_ref = p.eval("JSON.stringify(teleopDrive.q_ref)");
+  const std::string state = p.eval("JSON.stringify(teleopDrive.state)");
+  const bool still = p.eval("teleopDrive.dragging") == "true";
+  std::printf(
+      "{\"ee_start_client\": [%.2f, %.2f], \"ee_start_m\": [%.6f, %.6f], \"path_m\": %.6f, "
+      "\"seconds\": %.3f, \"hold_s\": %.3f, \"moves\": %ld, \"q_ref_before\": %s, "
+      "\"q_ref_path_end\": %s, \"q_ref\": %s, \"state\": %s, \"dragging_after_release\": %s, "
+      "\"sent\": %s}\n",
+      ee.x, ee.y, ee_m.x, ee_m.y, s.back(), seconds, hold_s, n, q_ref_before.c_str(),
+      q_ref_path_end.c_str(), q_ref.c_str(), state.c_str(), still ? "true" : "false",
+      sent.c_str());
+  return n > 0 && !still ? 0 : 1;
 }
 
 int cmd_compare(const std::string& frames, const std::string& recording, double tol,
@@ -479,8 +649,26 @@ int main(int argc, char** argv) {
   pg->add_option("--navigate", navigate, "open this URL first");
   pg->add_option("--wait-js", wait_js, "wait until this JavaScript expression is true");
   pg->add_option("--timeout", timeout_s, "seconds");
+  std::vector<std::string> clicks;
+  pg->add_option("--click", clicks,
+                 "first click this element (CSS selector; its centre, Input.dispatchMouseEvent; "
+                 "repeatable, in order), then wait");
   pg->add_option("--js", js, "print this JavaScript expression's value");
   pg->add_option("--screenshot", png, "write a PNG of the page");
+  auto* dr = app.add_subcommand("drag", "drag the master's end effector on the page (DevTools)");
+  std::string drag_path, drag_png;
+  bool drag_relative = false;
+  double drag_seconds = 10, drag_hold = 0, drag_step_ms = 20;
+  dr->add_option("--devtools", devtools, "Chromium's --remote-debugging-port")->required();
+  dr->add_option("--path", drag_path, "waypoints \"x1,y1;x2,y2;...\" in the arm's plane [m]")
+      ->required();
+  dr->add_flag("--relative", drag_relative, "the waypoints are offsets from the end effector");
+  dr->add_option("--seconds", drag_seconds, "the whole path's duration")
+      ->check(CLI::NonNegativeNumber);
+  dr->add_option("--hold", drag_hold, "seconds held at the last point before the release")
+      ->check(CLI::NonNegativeNumber);
+  dr->add_option("--step-ms", drag_step_ms, "between mouseMoved events")->check(CLI::Range(1.0, 1000.0));
+  dr->add_option("--screenshot", drag_png, "a PNG of the page half-way along the path");
   for (auto* s : {g, w, wa, bf}) {
     s->add_option("--host", t.host, "monitor address");
     s->add_option("--port", t.port, "monitor port")->required();
@@ -511,9 +699,18 @@ int main(int argc, char** argv) {
   if (*w) return cmd_wait(t, expect, timeout_s);
   if (*wa) return cmd_watch(t, clients, stalled, seconds, frames_out);
   if (*bf) return cmd_backfill(t, bf_out);
+  if (*dr) {
+    try {
+      return cmd_drag(devtools, drag_path, drag_relative, drag_seconds, drag_hold, drag_step_ms,
+                      drag_png);
+    } catch (const std::exception& e) {
+      teleop::log::error("teleop-ws-probe drag", "%s", e.what());
+      return 1;
+    }
+  }
   if (*pg) {
     try {
-      return cmd_page(devtools, navigate, wait_js, timeout_s, js, png);
+      return cmd_page(devtools, navigate, wait_js, timeout_s, clicks, js, png);
     } catch (const std::exception& e) {
       teleop::log::error("teleop-ws-probe page", "%s", e.what());
       return 1;
