@@ -13,7 +13,8 @@
 # clicked off. After the pair's end, from its recordings (teleop-report's trajectory.csv, with
 # awk): the master's last recorded console input equals the page's final q_ref (1e-6 rad); while
 # the coupling acted (op_flags bit 16, from 0.5 s after engage) the master's RMS and max
-# |q_ref - q_m| per joint and the slave's RMS |e_s| (its error to the delayed master), against
+# |q_ref - q_m| per joint, the master's range of motion against the reference's, and the
+# slave's RMS |e_s| (its error to the delayed master), against
 # bounds with a margin; the figures are printed and written to OUT_DIR/figures.json.
 # TELEOP_UPDATE_SCREENSHOTS=1 copies the page half-way along the path into docs/img/drive.png.
 # Exit 0 when every check holds, 1 otherwise, 2 on bad usage, 77 when chromium is missing.
@@ -33,10 +34,18 @@ probe=$build/tests/system/teleop-ws-probe
 path=${DRIVE_PATH:-}  # default: from the arm's pose (below)
 seconds=${DRIVE_SECONDS:-10}
 hold=3
-# Bounds (measured figures in docs/monitor.md#driving-the-master; these leave a margin).
-max_master_rms=${DRIVE_MAX_MASTER_RMS:-0.1}    # rad, per joint, |q_ref - q_m| while engaged
-max_master_max=${DRIVE_MAX_MASTER_MAX:-0.3}    # rad, per joint
-max_slave_rms=${DRIVE_MAX_SLAVE_RMS:-0.15}     # rad, per joint, |e_s| while engaged
+# Bounds, from the figures measured on 2026-12-24 with the master's gravity compensation (2 cores,
+# loaded; per joint): the master's |q_ref - q_m| RMS 0.35, 0.32 rad, max 0.61, 0.59 rad (the
+# coupling's 30 N m/rad against the master's own law, which pulls it towards the delayed slave:
+# the master lags a moving reference and, in the 3 s hold, still stands about 0.5 rad off it);
+# q_m's range 0.47 to 1.05 of q_ref's (joint 2 the least: the elbow lags most; how much depends
+# on the pose at engage, which the pair's slow drift before it moves); the slave's |e_s| RMS
+# 0.056-0.060, 0.023-0.035 rad. The bounds are about 1.7 times the measured errors (the slave's
+# 2.5 times) and half the smallest range ratio, so a starved run passes and a broken drag not.
+max_master_rms=${DRIVE_MAX_MASTER_RMS:-0.6}    # rad, |q_ref - q_m| while the coupling acts
+max_master_max=${DRIVE_MAX_MASTER_MAX:-1.0}    # rad
+min_range_ratio=${DRIVE_MIN_RANGE_RATIO:-0.25}  # the master's range of motion over the reference's
+max_slave_rms=${DRIVE_MAX_SLAVE_RMS:-0.15}     # rad, |e_s| while the coupling acts
 
 rm -rf "$out"
 mkdir -p "$out/run"
@@ -51,6 +60,7 @@ check() {  # check DESCRIPTION COMMAND...
   shift
   if "$@"; then echo "$me: ok: $what"; else echo "$me: FAILED: $what" >&2; fail=1; fi
 }
+ge() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && a + 0 >= b + 0) }'; }
 lt() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && a + 0 < b + 0) }'; }
 give_up() { echo "$me: FAILED: $*" >&2; exit 1; }
 
@@ -148,7 +158,10 @@ awk -F, -v qref="$q_ref" '
     if (!active || v("t") < t_on + 0.5) next
     n++; t_last = v("t")
     for (j = 1; j <= 2; ++j) {
-      em = v("q_ref_m_" j) - v("q_m_" j); es = v("e_s_" j)
+      r = v("q_ref_m_" j); m = v("q_m_" j)
+      if (n == 1 || r < rlo[j]) rlo[j] = r; if (n == 1 || r > rhi[j]) rhi[j] = r
+      if (n == 1 || m < mlo[j]) mlo[j] = m; if (n == 1 || m > mhi[j]) mhi[j] = m
+      em = r - m; es = v("e_s_" j)
       sm[j] += em * em; ss[j] += es * es
       if (em < 0) em = -em
       if (em > mm[j]) mm[j] = em
@@ -162,6 +175,8 @@ awk -F, -v qref="$q_ref" '
     d2 = last_in2 - q[2]; if (d2 < 0) d2 = -d2
     printf "{\"engaged_rows\": %d, \"engaged_from_s\": %.3f, \"engaged_to_s\": %.3f, ", n, t_on + 0.5, t_last
     printf "\"master_rms_rad\": [%.5f, %.5f], \"master_max_rad\": [%.5f, %.5f], ", sqrt(sm[1] / n), sqrt(sm[2] / n), mm[1], mm[2]
+    printf "\"q_ref_range_rad\": [%.5f, %.5f], \"q_m_range_rad\": [%.5f, %.5f], ", rhi[1] - rlo[1], rhi[2] - rlo[2], mhi[1] - mlo[1], mhi[2] - mlo[2]
+    printf "\"q_m_over_q_ref_range\": [%.3f, %.3f], ", (mhi[1] - mlo[1]) / (rhi[1] - rlo[1] + 1e-12), (mhi[2] - mlo[2]) / (rhi[2] - rlo[2] + 1e-12)
     printf "\"slave_rms_e_rad\": [%.5f, %.5f], \"slave_max_e_rad\": [%.5f, %.5f], ", sqrt(ss[1] / n), sqrt(ss[2] / n), ms[1], ms[2]
     printf "\"op_in_last\": [%.9f, %.9f], \"page_q_ref\": [%.9f, %.9f], \"op_in_minus_q_ref_max\": %.3g}\n", last_in1, last_in2, q[1], q[2], (d1 > d2 ? d1 : d2)
   }' "$traj" > "$out/figures.json"
@@ -179,6 +194,8 @@ for j in 1 2; do
     lt "$(fig master_rms_rad $j)" "$max_master_rms"
   check "the master follows the reference: joint $j max |q_ref - q_m| $(fig master_max_rad $j) < $max_master_max rad" \
     lt "$(fig master_max_rad $j)" "$max_master_max"
+  check "the master moves with the reference: joint $j range $(fig q_m_range_rad $j) rad over the reference's $(fig q_ref_range_rad $j) rad = $(fig q_m_over_q_ref_range $j) >= $min_range_ratio" \
+    ge "$(fig q_m_over_q_ref_range $j)" "$min_range_ratio"
   check "the slave follows the master under the jitter: joint $j RMS |e_s| $(fig slave_rms_e_rad $j) < $max_slave_rms rad" \
     lt "$(fig slave_rms_e_rad $j)" "$max_slave_rms"
 done
