@@ -407,7 +407,7 @@ TEST(Scenario, TheConsoleBlockIsValidated) {
   EXPECT_FALSE(none.op.console.enabled);
   const Scenario on = parse_scenario(compose("", "", "operator { console { } }"), "x");
   EXPECT_TRUE(on.op.console.enabled);
-  EXPECT_DOUBLE_EQ(on.op.console.stiffness_nm_rad, 30.0);
+  EXPECT_DOUBLE_EQ(on.op.console.stiffness_nm_rad, 100.0);
   EXPECT_DOUBLE_EQ(on.op.console.ramp_s, 0.05);
   const std::string e = error_text(compose(
       "", "",

@@ -40,12 +40,14 @@ TEST(Coupling, EngageReAnchorsAtTheMastersPoseAndFadesIn) {
   const Vec<2> q(0.2, -0.1), dq(0.4, -0.2);
   // Disengaged: no force, whatever the reference.
   EXPECT_EQ(c.torque(input(1.0, 2.0, false), q, dq), Vec<2>::Zero());
-  // First engaged step: q_ref = q (offset q - r), s = h / ramp = 0.02: F = 0.02 (-3 dq).
+  // First engaged step: q_ref = q (offset q - r) and the fade still 0: no force at all. The
+  // next acts with s = h / ramp = 0.02: F = 0.02 (-3 dq).
+  EXPECT_EQ(c.torque(input(1.0, 2.0, true), q, dq), Vec<2>::Zero());
+  EXPECT_NEAR(c.reference()(0), 0.2, 1e-12);
+  EXPECT_NEAR(c.reference()(1), -0.1, 1e-12);
   const Vec<2> f1 = c.torque(input(1.0, 2.0, true), q, dq);
   EXPECT_NEAR(f1(0), 0.02 * (-3.0 * 0.4), 1e-12);
   EXPECT_NEAR(f1(1), 0.02 * (-3.0 * -0.2), 1e-12);
-  EXPECT_NEAR(c.reference()(0), 0.2, 1e-12);
-  EXPECT_NEAR(c.reference()(1), -0.1, 1e-12);
   // The reference moves by 0.1 rad: q_ref = q + 0.1 from then on; after the ramp s = 1.
   for (int k = 0; k < 60; ++k) c.torque(input(1.1, 2.1, true), q, Vec<2>::Zero());
   EXPECT_DOUBLE_EQ(c.scale(), 1.0);
@@ -61,13 +63,14 @@ TEST(Coupling, StaleInputFadesOutWithinTheRamp) {
   for (int k = 0; k < 100; ++k) c.torque(input(0, 0, true), q, dq);
   c.torque(input(0.1, 0.1, true), q, dq);
   EXPECT_TRUE(c.active());
-  // Older than stale_after_s: no longer active, s falls by h / ramp per step: 0 after 50 steps.
+  // Older than stale_after_s: no longer active, s falls by h / ramp per step.
   int steps = 0;
   while (c.scale() > 0.0 && steps < 1000) {
     c.torque(input(0.1, 0.1, true, false, 0.1001), q, dq);
     ++steps;
   }
-  EXPECT_EQ(steps, 50);
+  // The first stale step acts with s = 1, the 50th after it with 0.02, the 51st with 0: 50 ms.
+  EXPECT_EQ(steps, 51);
   EXPECT_TRUE(c.stale());
   EXPECT_EQ(c.torque(input(0.1, 0.1, true, false, 0.2), q, dq), Vec<2>::Zero());
   // Fresh again: re-anchored, so no jump although the reference moved meanwhile.

@@ -70,7 +70,7 @@ struct ImpedanceWindow : Window {
 /// The operator at a console (scenario `operator.console`): the master's virtual coupling.
 struct ConsoleConfig {
   bool enabled = false;  ///< the block is present: the master reads a console
-  double stiffness_nm_rad = 30.0, damping_nms_rad = 3.0;
+  double stiffness_nm_rad = 100.0, damping_nms_rad = 3.0;
   double stale_after_s = 0.1, ramp_s = 0.05;
   double max_torque_nm = 40.0;  ///< |F_h| per joint at most
 };

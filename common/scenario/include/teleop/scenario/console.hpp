@@ -67,11 +67,15 @@ class Coupling {
     if (active && !active_) offset_ = q - in.q_ref;  // engage: re-anchor at the master's pose
     active_ = active;
     if (active) q_ref_ = in.q_ref + offset_;
+    // This step's force with the fade as it stands, then the fade's step: the first engaged step
+    // acts with the fade from before it (0 after a release), and the last with what is left.
+    const double s = scale_;
+    used_ = s;
     scale_ = active ? std::min(1.0, scale_ + rate_) : std::max(0.0, scale_ - rate_);
-    if (scale_ == 0.0) return Vec<N>::Zero();
+    if (s == 0.0) return Vec<N>::Zero();
     // Saturated: a reference far from the arm (a slider thrown, a bad console) pulls with at most
     // max_torque_nm per joint, not with K_c times the distance.
-    const Vec<N> f = scale_ * (c_.stiffness_nm_rad * (q_ref_ - q) - c_.damping_nms_rad * dq);
+    const Vec<N> f = s * (c_.stiffness_nm_rad * (q_ref_ - q) - c_.damping_nms_rad * dq);
     return f.cwiseMax(-c_.max_torque_nm).cwiseMin(c_.max_torque_nm);
   }
 
@@ -80,9 +84,9 @@ class Coupling {
   bool active() const noexcept { return active_; }
   /// A console is configured and its input is stale (none for stale_after_s, or none yet).
   bool stale() const noexcept { return c_.enabled && !fresh_; }
-  /// The reference in effect (re-anchored), and the fade s in [0, 1].
+  /// The reference in effect (re-anchored), and the fade s in [0, 1] the last step acted with.
   const Vec<N>& reference() const noexcept { return q_ref_; }
-  double scale() const noexcept { return scale_; }
+  double scale() const noexcept { return used_; }
   unsigned bits() const noexcept {
     return (fresh_ ? kConsoleFresh : 0u) | (engaged_ ? kConsoleEngaged : 0u) |
            (stop_pressed_ ? kConsoleStopPressed : 0u) | (stop_latched_ ? kConsoleStopLatched : 0u) |
@@ -93,7 +97,8 @@ class Coupling {
   config::ConsoleConfig c_;
   double rate_ = 1.0;  ///< the fade's change per step (h / ramp_s)
   Vec<N> q_ref_ = Vec<N>::Zero(), offset_ = Vec<N>::Zero();
-  double scale_ = 0.0;
+  double scale_ = 0.0;  ///< the fade the next step acts with
+  double used_ = 0.0;   ///< the fade the last step acted with
   bool fresh_ = false, engaged_ = false, stop_pressed_ = false, active_ = false;
   bool stop_latched_ = false, disengaged_since_stop_ = false;
 };
