@@ -34,16 +34,14 @@ probe=$build/tests/system/teleop-ws-probe
 path=${DRIVE_PATH:-}  # default: from the arm's pose (below)
 seconds=${DRIVE_SECONDS:-10}
 hold=3
-# Bounds, from the figures measured on 2026-12-24 with the master's gravity compensation (2 cores,
-# loaded; per joint): the master's |q_ref - q_m| RMS 0.35, 0.32 rad, max 0.61, 0.59 rad (the
-# coupling's 30 N m/rad against the master's own law, which pulls it towards the delayed slave:
-# the master lags a moving reference and, in the 3 s hold, still stands about 0.5 rad off it);
-# q_m's range 0.47 to 1.05 of q_ref's (joint 2 the least: the elbow lags most; how much depends
-# on the pose at engage, which the pair's slow drift before it moves); the slave's |e_s| RMS
-# 0.056-0.060, 0.023-0.035 rad. The bounds are about 1.7 times the measured errors (the slave's
-# 2.5 times) and half the smallest range ratio, so a starved run passes and a broken drag not.
-max_master_rms=${DRIVE_MAX_MASTER_RMS:-0.6}    # rad, |q_ref - q_m| while the coupling acts
-max_master_max=${DRIVE_MAX_MASTER_MAX:-1.0}    # rad
+# Bounds, from the figures measured on 2026-12-24 with K_c = 100 N m/rad and the master's gravity
+# compensation (2 cores, loaded; per joint): the master's |q_ref - q_m| RMS 0.137, 0.151 rad, max
+# 0.23, 0.27 rad (the master's own law pulls it towards the delayed slave, so it lags a moving
+# reference); q_m's range 1.03 and 1.00 of q_ref's; the slave's |e_s| RMS 0.057, 0.030 rad, max
+# 0.11 rad. The bounds are about twice the measured errors (the slave's 2.5 times) and a quarter
+# of the range ratio, so a starved run passes and a broken drag does not.
+max_master_rms=${DRIVE_MAX_MASTER_RMS:-0.3}    # rad, |q_ref - q_m| while the coupling acts
+max_master_max=${DRIVE_MAX_MASTER_MAX:-0.6}    # rad
 min_range_ratio=${DRIVE_MIN_RANGE_RATIO:-0.25}  # the master's range of motion over the reference's
 max_slave_rms=${DRIVE_MAX_SLAVE_RMS:-0.15}     # rad, |e_s| while the coupling acts
 
